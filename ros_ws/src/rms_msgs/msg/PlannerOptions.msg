@@ -1,0 +1,56 @@
+# Options of one offline planning run. Zero / empty values mean "use the planner's
+# default" only where a comment says so.
+
+# Discretisation of the joint accelerations over the horizon.
+uint8 DISCRETISATION_FULL=0     # one joint acceleration per sample period (12 ms)
+uint8 DISCRETISATION_BSPLINE=1  # each axis' acceleration is a cubic B-spline
+
+# How the solver is initialised.
+uint8 WARM_START_ZERO=0         # robot standing still at the start configuration
+uint8 WARM_START_ONLINE=1       # the online planner's (washout + per-step QP) solution
+uint8 WARM_START_SUPPLIED=2     # the trajectory in warm_start_trajectory
+
+# Cost weights, each strictly inside (0, 1) (thesis eq. 3.11-3.18):
+# alpha scales the magnitude error of the specific force, beta that of the angular
+# velocity, gamma trades specific force (gamma) against angular velocity (1 - gamma).
+float64 alpha          # dimensionless, (0, 1); start value when tune_alpha_beta is true
+float64 beta           # dimensionless, (0, 1); start value when tune_alpha_beta is true
+float64 gamma          # dimensionless, (0, 1); always fixed
+
+# If true, alpha and beta are decision variables in (0, 1] with the extra cost term
+# (1/alpha - 1) + (1/beta - 1) (thesis eq. 5.3).
+bool tune_alpha_beta
+
+# If true, the start configuration is a decision variable within the joint limits;
+# otherwise it is start_configuration (or the configured default pose when empty).
+bool optimise_start
+
+# Fixed start configuration: empty (use the default start pose from config/robot.yaml) or
+# exactly 7 values in the joint order joint_a1..joint_a6 (rad), joint_e1 (m). When
+# optimise_start is true it is the initial guess.
+float64[] start_configuration
+
+# DISCRETISATION_FULL or DISCRETISATION_BSPLINE.
+uint8 discretisation
+# Interior knots per axis for DISCRETISATION_BSPLINE (thesis: 21, 43 ...); ignored for
+# DISCRETISATION_FULL. 0 means the default (21).
+uint32 bspline_knots
+# If true (B-spline only), solve with bspline_knots, then refine to 2k+1 knots
+# warm-started from that optimum, as the thesis does.
+bool bspline_refine
+
+# NLP solver name: "fatrop" or "ipopt". Empty means the default ("fatrop").
+string solver
+# Iteration limit; 0 means the default (from config/planner.yaml).
+uint32 max_iterations
+# Wall-clock limit of the solve, s; 0 means none.
+float64 max_time_s
+# Convergence tolerance of the solver (optimality and constraint violation);
+# 0 means the default.
+float64 tolerance
+
+# WARM_START_ZERO, WARM_START_ONLINE or WARM_START_SUPPLIED.
+uint8 warm_start
+# Used only with WARM_START_SUPPLIED: positions, velocities and accelerations at every
+# reference sample, joint names as in the result trajectory.
+trajectory_msgs/JointTrajectory warm_start_trajectory

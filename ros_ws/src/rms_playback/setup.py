@@ -1,0 +1,29 @@
+"""ament_python packaging of rms_playback (standard layout, see ros2/examples)."""
+
+from __future__ import annotations
+
+from setuptools import find_packages, setup
+
+package_name = "rms_playback"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="rms maintainers",
+    maintainer_email="rms-maintainers@example.com",
+    description="12 ms playback, MCAP recording and Rerun export for rms.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "playback_node = rms_playback.playback_node:main",
+            "recorder_node = rms_playback.recorder_node:main",
+        ],
+    },
+)
