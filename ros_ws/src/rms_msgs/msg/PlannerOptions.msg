@@ -1,5 +1,6 @@
-# Options of one offline planning run. Zero / empty values mean "use the planner's
-# default" only where a comment says so.
+# Options of one offline planning run. Fields with a default value below are set to it
+# by the message constructor; zero / empty values mean "use the planner's default" only
+# where a comment says so.
 
 # Discretisation of the joint accelerations over the horizon.
 uint8 DISCRETISATION_FULL=0     # one joint acceleration per sample period (12 ms)
@@ -13,9 +14,9 @@ uint8 WARM_START_SUPPLIED=2     # the trajectory in warm_start_trajectory
 # Cost weights, each strictly inside (0, 1) (thesis eq. 3.11-3.18):
 # alpha scales the magnitude error of the specific force, beta that of the angular
 # velocity, gamma trades specific force (gamma) against angular velocity (1 - gamma).
-float64 alpha          # dimensionless, (0, 1); start value when tune_alpha_beta is true
-float64 beta           # dimensionless, (0, 1); start value when tune_alpha_beta is true
-float64 gamma          # dimensionless, (0, 1); always fixed
+float64 alpha 0.3      # dimensionless, (0, 1); start value when tune_alpha_beta is true
+float64 beta 0.3       # dimensionless, (0, 1); start value when tune_alpha_beta is true
+float64 gamma 0.8      # dimensionless, (0, 1); always fixed
 
 # If true, alpha and beta are decision variables in (0, 1] with the extra cost term
 # (1/alpha - 1) + (1/beta - 1) (thesis eq. 5.3).
@@ -34,13 +35,13 @@ float64[] start_configuration
 uint8 discretisation
 # Interior knots per axis for DISCRETISATION_BSPLINE (thesis: 21, 43 ...); ignored for
 # DISCRETISATION_FULL. 0 means the default (21).
-uint32 bspline_knots
+uint32 bspline_knots 21
 # If true (B-spline only), solve with bspline_knots, then refine to 2k+1 knots
 # warm-started from that optimum, as the thesis does.
 bool bspline_refine
 
 # NLP solver name: "fatrop" or "ipopt". Empty means the default ("fatrop").
-string solver
+string solver "fatrop"
 # Iteration limit; 0 means the default (from config/planner.yaml).
 uint32 max_iterations
 # Wall-clock limit of the solve, s; 0 means none.

@@ -35,7 +35,6 @@ class TrajectoryError(RmsError):
     """A joint trajectory is malformed or breaks a limit (playback validation)."""
 
 
-
 __all__ = [
     "MotionReferenceError",
     "OptionsError",

@@ -48,10 +48,7 @@ def project_root() -> Path:
             return share
     except (ImportError, PackageNotFoundError):
         pass
-    msg = (
-        f"cannot find the rms project root ({_MARKER}): set RMS_ROOT or run from the "
-        "repository"
-    )
+    msg = f"cannot find the rms project root ({_MARKER}): set RMS_ROOT or run from the repository"
     raise RobotModelError(msg)
 
 
