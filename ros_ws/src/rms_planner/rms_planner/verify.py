@@ -1,0 +1,418 @@
+"""Independent verification of a sampled joint trajectory.
+
+Every trajectory that is published is re-checked here with code that shares nothing
+with the optimiser's formulas: the perceived motion comes from numeric Pinocchio, the
+limit checks and the consistency of the samples are plain numpy.
+
+Sampled-trajectory convention (the double integrator of the thesis, eq. 3.3, with a
+zero-order hold on the input): sample ``k`` at ``t_k = k * dt_s`` carries ``q[k]``,
+``qd[k]`` and ``qdd[k]``; ``qdd[k]`` is held constant on ``[t_k, t_k+1)``, so within an
+interval ``q`` is quadratic and ``qd`` linear::
+
+    q[k+1]  = q[k] + dt qd[k] + dt^2 / 2 qdd[k]
+    qd[k+1] = qd[k] + dt qdd[k]
+
+The last sample's ``qdd`` acts after the end and is checked against the limit only.
+
+*Use* of a limit (1.0 exactly at a bound, reported per joint as the peak over the
+trajectory):
+
+* position: ``|q - mid| / half_range`` with ``mid = (q_min + q_max) / 2`` and
+  ``half_range = (q_max - q_min) / 2``; 0 in the middle, 1 at either bound. Evaluated at
+  the samples and at the extremum of the quadratic inside each interval (where ``qd``
+  crosses zero).
+* velocity: ``|qd| / qd_max`` at the samples and at the interval ends predicted by the
+  hold (``qd[k] + dt qdd[k]``); acceleration: ``|qdd| / qdd_max`` at the samples.
+
+A *violation* is any of: a use above ``1 + rtol``; a sample that is not finite; a
+consistency residual of the two recursions above larger than ``consistency_tol``; and,
+if requested, a trajectory that does not start or end at rest (``|qd| <= rest_tol``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rms_planner.errors import TrajectoryError
+from rms_planner.robot import RobotModel, build_pinocchio
+
+MAX_LISTED_VIOLATIONS = 20
+"""How many violations a report lists (all are counted)."""
+
+VIOLATION_KINDS: tuple[str, ...] = (
+    "non_finite",
+    "position",
+    "position_between",
+    "velocity",
+    "velocity_between",
+    "acceleration",
+    "position_consistency",
+    "velocity_consistency",
+    "start_not_at_rest",
+    "end_not_at_rest",
+)
+"""The kinds of violation, in the order they are checked and listed."""
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken rule.
+
+    Attributes:
+        kind: one of :data:`VIOLATION_KINDS`.
+        joint: the joint name.
+        sample: sample index (for ``*_between`` and ``*_consistency``: the interval
+            ``[sample, sample + 1]``).
+        value: the offending value (position/velocity/acceleration in SI units; the
+            residual for consistency; the velocity for rest checks; nan for non-finite).
+        limit: the bound that was exceeded (position: the nearer bound; velocity and
+            acceleration: the +/- limit; consistency and rest: the tolerance).
+    """
+
+    kind: str
+    joint: str
+    sample: int
+    value: float
+    limit: float
+
+    def __str__(self) -> str:
+        """Return a one-line human-readable description."""
+        where = (
+            f"interval [{self.sample}, {self.sample + 1}]"
+            if self.kind.endswith(("_between", "_consistency"))
+            else f"sample {self.sample}"
+        )
+        return f"{self.kind}: {self.joint} at {where}: {self.value:.6g} (limit {self.limit:.6g})"
+
+
+@dataclass(frozen=True, eq=False)
+class VerificationReport:
+    """Result of :func:`verify_trajectory`. Arrays are (7,) in JOINT_NAMES order.
+
+    Attributes:
+        n_samples: number of samples N.
+        dt_s: sample period, s.
+        joint_names: the joint names.
+        position_use: peak position use, samples and between samples.
+        position_use_samples: peak position use at the samples only.
+        velocity_use: peak velocity use (samples and interval ends of the hold).
+        acceleration_use: peak acceleration use.
+        position_inconsistency: max ``|q[k+1] - (q[k] + dt qd[k] + dt^2/2 qdd[k])|``.
+        velocity_inconsistency: max ``|qd[k+1] - (qd[k] + dt qdd[k])|``.
+        start_at_rest: whether ``|qd[0]| <= rest_tol`` for every joint.
+        end_at_rest: whether ``|qd[N-1]| <= rest_tol`` for every joint.
+        n_violations: total number of violations (one per kind, joint and sample).
+        violations: the first :data:`MAX_LISTED_VIOLATIONS`, in check order.
+        rtol: relative tolerance of the limit checks.
+        consistency_tol: absolute tolerance of the consistency residuals.
+    """
+
+    n_samples: int
+    dt_s: float
+    joint_names: tuple[str, ...]
+    position_use: NDArray[np.float64]
+    position_use_samples: NDArray[np.float64]
+    velocity_use: NDArray[np.float64]
+    acceleration_use: NDArray[np.float64]
+    position_inconsistency: NDArray[np.float64]
+    velocity_inconsistency: NDArray[np.float64]
+    start_at_rest: bool
+    end_at_rest: bool
+    n_violations: int
+    violations: tuple[Violation, ...]
+    rtol: float
+    consistency_tol: float
+
+    @property
+    def ok(self) -> bool:
+        """True when there is no violation."""
+        return self.n_violations == 0
+
+    def summary(self) -> str:
+        """Return a short multi-line description (peaks, violations) for logs and errors."""
+        lines = [
+            f"{self.n_samples} samples at {self.dt_s * 1e3:.3g} ms: "
+            f"{'ok' if self.ok else f'{self.n_violations} violation(s)'}",
+            "peak use (position / velocity / acceleration): "
+            + ", ".join(
+                f"{name} {p:.3f}/{v:.3f}/{a:.3f}"
+                for name, p, v, a in zip(
+                    self.joint_names,
+                    self.position_use,
+                    self.velocity_use,
+                    self.acceleration_use,
+                    strict=True,
+                )
+            ),
+            f"max inconsistency: q {np.nanmax(self.position_inconsistency, initial=0.0):.3g}, "
+            f"qd {np.nanmax(self.velocity_inconsistency, initial=0.0):.3g}; "
+            f"start at rest: {self.start_at_rest}, end at rest: {self.end_at_rest}",
+        ]
+        lines.extend(f"  {v}" for v in self.violations)
+        if self.n_violations > len(self.violations):
+            lines.append(f"  ... and {self.n_violations - len(self.violations)} more")
+        return "\n".join(lines)
+
+
+def perceived_motion(
+    robot: RobotModel, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Specific force and angular velocity of the head frame by numeric Pinocchio.
+
+    Args:
+        robot: the robot description.
+        q: (N, 7) positions, JOINT_NAMES order.
+        qd: (N, 7) velocities.
+        qdd: (N, 7) accelerations.
+
+    Returns:
+        ``(specific_force_head, angular_velocity_head)``, each (N, 3): the specific force
+        ``R^T (r_ddot - g_world)`` in the head frame (IMU convention, +9.81 along z
+        upright at rest), m/s^2, and the angular velocity of the head frame in the head
+        frame, rad/s.
+
+    Raises:
+        TrajectoryError: if the arrays do not have the shape (N, 7).
+    """
+    import pinocchio as pin  # noqa: PLC0415
+
+    q_arr, qd_arr, qdd_arr = _as_samples(q, qd, qdd, robot.n_joints)
+    model, data, frame_id, q_index, v_index = build_pinocchio(robot)
+    n = q_arr.shape[0]
+    q_pin = np.zeros((n, model.nq))
+    v_pin = np.zeros((n, model.nv))
+    a_pin = np.zeros((n, model.nv))
+    q_pin[:, q_index] = q_arr
+    v_pin[:, v_index] = qd_arr
+    a_pin[:, v_index] = qdd_arr
+    gravity = np.asarray(robot.gravity_world, dtype=float)
+    force = np.empty((n, 3))
+    omega = np.empty((n, 3))
+    local = pin.ReferenceFrame.LOCAL
+    for k in range(n):
+        pin.forwardKinematics(model, data, q_pin[k], v_pin[k], a_pin[k])
+        placement = pin.updateFramePlacement(model, data, frame_id)
+        accel = pin.getFrameClassicalAcceleration(model, data, frame_id, local)
+        rot_t = placement.rotation.T
+        # LOCAL classical acceleration = R^T r_ddot; the gravity term rotated alike.
+        force[k] = accel.linear - rot_t @ gravity
+        omega[k] = pin.getFrameVelocity(model, data, frame_id, local).angular
+    return force, omega
+
+
+def verify_trajectory(
+    robot: RobotModel,
+    dt_s: float,
+    q: ArrayLike,
+    qd: ArrayLike,
+    qdd: ArrayLike,
+    *,
+    rtol: float = 1e-6,
+    consistency_tol: float = 1e-6,
+    rest_tol: float = 1e-6,
+    require_start_at_rest: bool = False,
+    require_end_at_rest: bool = False,
+) -> VerificationReport:
+    """Check a sampled joint trajectory against the limits and its own consistency.
+
+    See the module docstring for the sample convention, the use measures and what
+    counts as a violation.
+
+    Args:
+        robot: the robot description (limits).
+        dt_s: sample period, s (0.012 for the KUKA controller).
+        q: (N, 7) positions, JOINT_NAMES order, rad and m.
+        qd: (N, 7) velocities.
+        qdd: (N, 7) accelerations (held constant on each interval).
+        rtol: a use above ``1 + rtol`` is a violation.
+        consistency_tol: largest accepted residual of the double-integrator recursion
+            (rad or m for positions, rad/s or m/s for velocities).
+        rest_tol: largest ``|qd|`` that counts as at rest.
+        require_start_at_rest: count a start not at rest as a violation.
+        require_end_at_rest: count an end not at rest as a violation.
+
+    Returns:
+        The report; ``report.ok`` is True when there is no violation.
+
+    Raises:
+        TrajectoryError: if the arrays are not (N, 7) with N >= 1 or ``dt_s`` is not a
+            positive finite number (a malformed input, not a limit violation).
+    """
+    if not (isinstance(dt_s, int | float) and np.isfinite(dt_s) and dt_s > 0.0):
+        msg = f"dt_s must be a positive finite number, got {dt_s!r}"
+        raise TrajectoryError(msg)
+    for name, value in (("rtol", rtol), ("consistency_tol", consistency_tol)):
+        if not (np.isfinite(value) and value >= 0.0):
+            msg = f"{name} must be a non-negative finite number, got {value!r}"
+            raise TrajectoryError(msg)
+    q_arr, qd_arr, qdd_arr = _as_samples(q, qd, qdd, robot.n_joints)
+    dt = float(dt_s)
+    names = tuple(robot.joint_names)
+    collector = _Collector(names)
+
+    # 1. non-finite samples; the remaining checks ignore them (nan compares False).
+    for label, arr in (("q", q_arr), ("qd", qd_arr), ("qdd", qdd_arr)):
+        for k, j in np.argwhere(~np.isfinite(arr)):
+            collector.add("non_finite", int(j), int(k), float("nan"), float("nan"), label=label)
+
+    q_min = np.asarray(robot.q_min, dtype=float)
+    q_max = np.asarray(robot.q_max, dtype=float)
+    mid = 0.5 * (q_min + q_max)
+    half = 0.5 * (q_max - q_min)
+    qd_max = np.asarray(robot.qd_max, dtype=float)
+    qdd_max = np.asarray(robot.qdd_max, dtype=float)
+    bound = 1.0 + rtol
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # 2. positions at the samples.
+        use_q = np.abs(q_arr - mid) / half
+        collector.add_exceeding(
+            "position", use_q > bound, q_arr, np.where(q_arr > mid, q_max, q_min)
+        )
+
+        # 3. positions between samples: extremum of the quadratic where qd crosses zero.
+        q0, v0, a0 = q_arr[:-1], qd_arr[:-1], qdd_arr[:-1]
+        tau = np.where(a0 != 0.0, -v0 / np.where(a0 != 0.0, a0, 1.0), -1.0)
+        inside = (tau > 0.0) & (tau < dt)
+        q_peak = np.where(inside, q0 + v0 * tau + 0.5 * a0 * tau**2, np.nan)
+        use_q_between = np.abs(q_peak - mid) / half
+        collector.add_exceeding(
+            "position_between",
+            use_q_between > bound,
+            q_peak,
+            np.where(q_peak > mid, q_max, q_min),
+        )
+
+        # 4. velocities at the samples and at the interval ends predicted by the hold.
+        use_qd = np.abs(qd_arr) / qd_max
+        collector.add_exceeding(
+            "velocity", use_qd > bound, qd_arr, np.broadcast_to(qd_max, qd_arr.shape)
+        )
+        qd_end = v0 + dt * a0
+        use_qd_between = np.abs(qd_end) / qd_max
+        collector.add_exceeding(
+            "velocity_between",
+            use_qd_between > bound,
+            qd_end,
+            np.broadcast_to(qd_max, qd_end.shape),
+        )
+
+        # 5. accelerations at the samples.
+        use_qdd = np.abs(qdd_arr) / qdd_max
+        collector.add_exceeding(
+            "acceleration", use_qdd > bound, qdd_arr, np.broadcast_to(qdd_max, qdd_arr.shape)
+        )
+
+        # 6. consistency of the samples with the double integrator.
+        res_q = np.abs(q_arr[1:] - (q0 + dt * v0 + 0.5 * dt * dt * a0))
+        res_qd = np.abs(qd_arr[1:] - qd_end)
+        tol = np.full(res_q.shape, consistency_tol)
+        collector.add_exceeding("position_consistency", res_q > consistency_tol, res_q, tol)
+        collector.add_exceeding("velocity_consistency", res_qd > consistency_tol, res_qd, tol)
+
+    # 7. rest at the start and the end.
+    start_at_rest = bool(np.all(np.abs(qd_arr[0]) <= rest_tol))
+    end_at_rest = bool(np.all(np.abs(qd_arr[-1]) <= rest_tol))
+    last = q_arr.shape[0] - 1
+    if require_start_at_rest:
+        for j in np.flatnonzero(~(np.abs(qd_arr[0]) <= rest_tol)):
+            collector.add("start_not_at_rest", int(j), 0, float(qd_arr[0, j]), rest_tol)
+    if require_end_at_rest:
+        for j in np.flatnonzero(~(np.abs(qd_arr[-1]) <= rest_tol)):
+            collector.add("end_not_at_rest", int(j), last, float(qd_arr[-1, j]), rest_tol)
+
+    def peak(*uses: NDArray[np.float64]) -> NDArray[np.float64]:
+        stacked = np.concatenate([u.reshape(-1, len(names)) for u in uses], axis=0)
+        finite = np.where(np.isfinite(stacked), stacked, -np.inf)
+        out = finite.max(axis=0, initial=0.0)
+        out.setflags(write=False)
+        return out
+
+    return VerificationReport(
+        n_samples=int(q_arr.shape[0]),
+        dt_s=dt,
+        joint_names=names,
+        position_use=peak(use_q, use_q_between),
+        position_use_samples=peak(use_q),
+        velocity_use=peak(use_qd, use_qd_between),
+        acceleration_use=peak(use_qdd),
+        position_inconsistency=peak(res_q),
+        velocity_inconsistency=peak(res_qd),
+        start_at_rest=start_at_rest,
+        end_at_rest=end_at_rest,
+        n_violations=collector.count,
+        violations=tuple(collector.listed),
+        rtol=float(rtol),
+        consistency_tol=float(consistency_tol),
+    )
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+class _Collector:
+    """Counts violations and keeps the first few."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = names
+        self.count = 0
+        self.listed: list[Violation] = []
+
+    def add(
+        self, kind: str, joint: int, sample: int, value: float, limit: float, *, label: str = ""
+    ) -> None:
+        self.count += 1
+        if len(self.listed) < MAX_LISTED_VIOLATIONS:
+            name = self.names[joint] if not label else f"{self.names[joint]} ({label})"
+            self.listed.append(Violation(kind, name, sample, value, limit))
+
+    def add_exceeding(
+        self,
+        kind: str,
+        mask: NDArray[np.bool_],
+        values: NDArray[np.float64],
+        limits: NDArray[np.float64],
+    ) -> None:
+        hits = np.argwhere(mask)
+        self.count += len(hits)
+        room = MAX_LISTED_VIOLATIONS - len(self.listed)
+        for k, j in hits[: max(room, 0)]:
+            self.listed.append(
+                Violation(kind, self.names[j], int(k), float(values[k, j]), float(limits[k, j]))
+            )
+
+
+def _as_samples(
+    q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, n_joints: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    arrays = []
+    for name, value in (("q", q), ("qd", qd), ("qdd", qdd)):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            msg = f"{name} must be a numeric array of shape (N, {n_joints}): {exc}"
+            raise TrajectoryError(msg) from exc
+        if arr.ndim != 2 or arr.shape[1] != n_joints or arr.shape[0] < 1:
+            msg = f"{name} must have shape (N, {n_joints}) with N >= 1, got {arr.shape}"
+            raise TrajectoryError(msg)
+        arrays.append(arr)
+    if not arrays[0].shape == arrays[1].shape == arrays[2].shape:
+        shapes = ", ".join(
+            f"{n} {a.shape}" for n, a in zip(("q", "qd", "qdd"), arrays, strict=True)
+        )
+        msg = f"q, qd and qdd must have the same shape, got {shapes}"
+        raise TrajectoryError(msg)
+    return arrays[0], arrays[1], arrays[2]
+
+
+__all__ = [
+    "MAX_LISTED_VIOLATIONS",
+    "VIOLATION_KINDS",
+    "VerificationReport",
+    "Violation",
+    "perceived_motion",
+    "verify_trajectory",
+]
