@@ -19,6 +19,10 @@ class ReferenceInputError(RmsError):
     """A reference file (rosbag2 bag or CSV) cannot be read or is malformed."""
 
 
+class ReferenceOutputError(RmsError):
+    """A reference bag cannot be written (target exists, bad path, bad topic)."""
+
+
 class OptionsError(RmsError):
     """Planner options (weights, discretisation, solver, start pose...) are invalid."""
 
@@ -39,6 +43,7 @@ __all__ = [
     "MotionReferenceError",
     "OptionsError",
     "ReferenceInputError",
+    "ReferenceOutputError",
     "RmsError",
     "RobotModelError",
     "SolverError",

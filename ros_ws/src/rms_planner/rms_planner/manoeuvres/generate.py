@@ -1,0 +1,381 @@
+"""``make_bags``: generate the reference manoeuvre bags from ``config/manoeuvres.yaml``.
+
+Usage::
+
+    make_bags                       # write the missing bags into <project>/bags/
+    make_bags --force               # regenerate all (replaces bags written by make_bags)
+    make_bags --check               # regenerate into a temporary folder and compare
+    make_bags --out /tmp/b --only landing_impact
+
+Deterministic: the models are integrated with fixed steps, stamps are integer multiples of
+12 ms from the fixed ``epoch_ns`` in the YAML, and the bag's log times equal the stamps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from rms_planner import KUKA_PERIOD_S
+from rms_planner.errors import ReferenceInputError, RmsError
+from rms_planner.manoeuvres.bagwriter import (
+    bag_content,
+    compare_bag_content,
+    write_manoeuvre_bag,
+)
+from rms_planner.manoeuvres.landing import (
+    LandingParams,
+    modal_frequencies_hz,
+    n_samples_landing,
+    simulate_landing,
+)
+from rms_planner.manoeuvres.rigid_body import imu_at
+from rms_planner.manoeuvres.vehicle import (
+    FINE_STEP_S,
+    LaneChangeParams,
+    n_samples_lane_change,
+    simulate_lane_change,
+)
+from rms_planner.reference import MotionReference
+from rms_planner.reference_io import DEFAULT_TOPIC, ImuCovariance
+
+MODELS = ("lane_change", "landing")
+_EVERY = round(KUKA_PERIOD_S / FINE_STEP_S)
+
+
+@dataclass(frozen=True)
+class ManoeuvreSpec:
+    """One bag to generate: its name, model and parameters."""
+
+    name: str
+    model: str
+    params: LaneChangeParams | LandingParams
+    description: str
+
+
+@dataclass(frozen=True)
+class GeneratorConfig:
+    """The generator configuration (``config/manoeuvres.yaml``)."""
+
+    epoch_ns: int
+    topic: str
+    frame_id: str
+    covariance: ImuCovariance
+    manoeuvres: tuple[ManoeuvreSpec, ...]
+
+
+def load_generator_config(path: str | Path | None = None) -> GeneratorConfig:
+    """Read ``config/manoeuvres.yaml``.
+
+    Args:
+        path: the YAML; None for the project's ``config/manoeuvres.yaml``.
+
+    Returns:
+        The configuration.
+
+    Raises:
+        ReferenceInputError: missing file or bad content, naming the key.
+    """
+    if path is None:
+        from rms_planner.paths import config_dir  # noqa: PLC0415
+
+        path = config_dir() / "manoeuvres.yaml"
+    file = Path(path)
+    try:
+        data = yaml.safe_load(file.read_text(encoding="utf-8"))
+    except OSError as exc:
+        msg = f"{file}: cannot read ({exc.strerror})"
+        raise ReferenceInputError(msg) from None
+    except yaml.YAMLError as exc:
+        msg = f"{file}: not valid YAML ({exc})"
+        raise ReferenceInputError(msg) from None
+    try:
+        root = data["manoeuvres"]
+        epoch_ns = int(root["epoch_ns"])
+        topic = str(root.get("topic", DEFAULT_TOPIC))
+        frame_id = str(root.get("frame_id", "occupant_head"))
+        cov = root.get("covariance", {}) or {}
+        covariance = ImuCovariance(
+            specific_force_std_mps2=float(cov.get("specific_force_std_mps2", 0.0)),
+            angular_velocity_std_radps=float(cov.get("angular_velocity_std_radps", 0.0)),
+        )
+        bags = root["bags"]
+    except (KeyError, TypeError, ValueError) as exc:
+        msg = f"{file}: manoeuvres: missing or bad key ({exc})"
+        raise ReferenceInputError(msg) from None
+    if not isinstance(bags, Mapping) or not bags:
+        msg = f"{file}: manoeuvres.bags: expected a non-empty mapping"
+        raise ReferenceInputError(msg)
+    specs = []
+    for name, entry in bags.items():
+        where = f"{file}: manoeuvres.bags.{name}"
+        if not isinstance(entry, Mapping) or entry.get("model") not in MODELS:
+            msg = f"{where}.model: expected one of {MODELS}"
+            raise ReferenceInputError(msg)
+        cls = LaneChangeParams if entry["model"] == "lane_change" else LandingParams
+        params = cls.from_mapping(dict(entry.get("params") or {}), where=f"{where}.params")
+        specs.append(
+            ManoeuvreSpec(
+                name=str(name),
+                model=str(entry["model"]),
+                params=params,
+                description=str(entry.get("description", "")).strip(),
+            )
+        )
+    return GeneratorConfig(
+        epoch_ns=epoch_ns,
+        topic=topic,
+        frame_id=frame_id,
+        covariance=covariance,
+        manoeuvres=tuple(specs),
+    )
+
+
+def generate_reference(
+    spec: ManoeuvreSpec,
+    *,
+    epoch_ns: int,
+    frame_id: str = "occupant_head",
+    fine_step_s: float = FINE_STEP_S,
+) -> tuple[MotionReference, dict[str, float]]:
+    """Simulate one manoeuvre and sample it at 12 ms at the occupant's head.
+
+    Args:
+        spec: the manoeuvre.
+        epoch_ns: stamp of the first sample, ns.
+        frame_id: head frame id.
+        fine_step_s: integration step (12 ms must be a multiple), s.
+
+    Returns:
+        (reference, info): the reference and model facts (see the model modules).
+    """
+    every = round(KUKA_PERIOD_S / fine_step_s)
+    if spec.model == "lane_change":
+        p = spec.params
+        assert isinstance(p, LaneChangeParams)
+        n = n_samples_lane_change(p, KUKA_PERIOD_S)
+        motion, info = simulate_lane_change(
+            p, duration_s=(n - 1) * KUKA_PERIOD_S, fine_step_s=fine_step_s
+        )
+    else:
+        p = spec.params
+        assert isinstance(p, LandingParams)
+        n = n_samples_landing(p, KUKA_PERIOD_S)
+        motion, info = simulate_landing(
+            p, duration_s=(n - 1) * KUKA_PERIOD_S, fine_step_s=fine_step_s
+        )
+        for i, freq in enumerate(modal_frequencies_hz(p)):
+            info[f"modal_frequency_{i + 1}_hz"] = float(freq)
+    _, f, w = imu_at(motion, every=every)
+    reference = MotionReference(
+        specific_force_head=f,
+        angular_velocity_head=w,
+        frame_id=frame_id,
+        name=spec.name,
+        stamp_ns=epoch_ns,
+        metadata={"model": spec.model},
+    )
+    return reference, info
+
+
+def peaks(reference: MotionReference) -> dict[str, float]:
+    """Peak values of a reference (what the report states).
+
+    Args:
+        reference: the reference.
+
+    Returns:
+        Peak |f_x|, |f_y|, max/min f_z (m/s^2), peak |w_x|, |w_y|, |w_z| (rad/s), and the
+        frequency below which 99 % of the detrended signal energy lies, Hz.
+    """
+    f, w = reference.specific_force_head, reference.angular_velocity_head
+    out = {
+        "duration_s": reference.duration_s,
+        "n_samples": float(reference.n_samples),
+        "peak_abs_f_x_mps2": float(np.max(np.abs(f[:, 0]))),
+        "peak_abs_f_y_mps2": float(np.max(np.abs(f[:, 1]))),
+        "max_f_z_mps2": float(np.max(f[:, 2])),
+        "min_f_z_mps2": float(np.min(f[:, 2])),
+        "peak_abs_w_x_radps": float(np.max(np.abs(w[:, 0]))),
+        "peak_abs_w_y_radps": float(np.max(np.abs(w[:, 1]))),
+        "peak_abs_w_z_radps": float(np.max(np.abs(w[:, 2]))),
+    }
+    both = np.concatenate([f, w], axis=1)
+    trend = np.linspace(both[0], both[-1], both.shape[0])
+    spectrum = np.abs(np.fft.rfft(both - trend, axis=0)) ** 2
+    freqs = np.fft.rfftfreq(both.shape[0], reference.dt_s)
+    energy = spectrum.sum(axis=1)
+    cumulative = np.cumsum(energy) / max(float(energy.sum()), 1e-300)
+    out["bandwidth_99pct_hz"] = float(freqs[int(np.searchsorted(cumulative, 0.99))])
+    return out
+
+
+def _custom_data(
+    spec: ManoeuvreSpec, info: Mapping[str, float], reference: MotionReference
+) -> dict[str, str]:
+    """Metadata stored in the bag: generator, model, parameters, model facts, peaks."""
+    params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(spec.params).items()}
+    return {
+        "rms.generator": "rms_planner.manoeuvres.generate (make_bags)",
+        "rms.model": spec.model,
+        "rms.description": spec.description,
+        "rms.params": json.dumps(params, sort_keys=True),
+        "rms.peaks": json.dumps(
+            {k: float(f"{v:.6g}") for k, v in peaks(reference).items()}, sort_keys=True
+        ),
+        "rms.info": json.dumps(
+            {k: float(f"{v:.6g}") for k, v in info.items() if math.isfinite(v)},
+            sort_keys=True,
+        ),
+    }
+
+
+def write_bags(
+    config: GeneratorConfig,
+    out_dir: Path,
+    *,
+    only: Sequence[str] = (),
+    force: bool = False,
+) -> list[tuple[Path, dict[str, float]]]:
+    """Generate and write the configured bags.
+
+    Args:
+        config: the configuration.
+        out_dir: target folder (bags go to ``out_dir / name``).
+        only: names to generate; empty for all.
+        force: replace existing bags written by make_bags.
+
+    Returns:
+        ``(bag path, peaks and model facts)`` per bag written.
+
+    Raises:
+        ReferenceInputError: unknown name in ``only``.
+        ReferenceOutputError: a bag exists and ``force`` is false.
+    """
+    names = [s.name for s in config.manoeuvres]
+    unknown = sorted(set(only) - set(names))
+    if unknown:
+        msg = f"unknown manoeuvre(s) {unknown}; configured: {names}"
+        raise ReferenceInputError(msg)
+    written = []
+    for spec in config.manoeuvres:
+        if only and spec.name not in only:
+            continue
+        reference, info = generate_reference(
+            spec, epoch_ns=config.epoch_ns, frame_id=config.frame_id
+        )
+        path = write_manoeuvre_bag(
+            out_dir,
+            reference,
+            topic=config.topic,
+            covariance=config.covariance,
+            custom_data=_custom_data(spec, info, reference),
+            force=force,
+        )
+        written.append((path, {**peaks(reference), **info}))
+    return written
+
+
+def check_bags(config: GeneratorConfig, bags_dir: Path, *, only: Sequence[str] = ()) -> list[str]:
+    """Regenerate into a temporary folder and compare with the bags in ``bags_dir``.
+
+    Args:
+        config: the configuration.
+        bags_dir: folder with the committed bags.
+        only: names to check; empty for all.
+
+    Returns:
+        Differences, prefixed with the bag name (empty: all equal).
+    """
+    problems: list[str] = []
+    with tempfile.TemporaryDirectory(prefix="rms_make_bags_") as tmp:
+        for path, _ in write_bags(config, Path(tmp), only=only):
+            committed = bags_dir / path.name
+            if not committed.is_dir():
+                problems.append(f"{path.name}: missing in {bags_dir}")
+                continue
+            diffs = compare_bag_content(
+                bag_content(path, topic=config.topic),
+                bag_content(committed, topic=config.topic),
+            )
+            problems.extend(f"{path.name}: {d}" for d in diffs)
+    return problems
+
+
+def _format(name: str, facts: Mapping[str, float]) -> str:
+    keys = (
+        "n_samples",
+        "duration_s",
+        "peak_abs_f_x_mps2",
+        "peak_abs_f_y_mps2",
+        "max_f_z_mps2",
+        "min_f_z_mps2",
+        "peak_abs_w_x_radps",
+        "peak_abs_w_y_radps",
+        "peak_abs_w_z_radps",
+        "bandwidth_99pct_hz",
+    )
+    lines = [f"{name}:"]
+    lines += [f"  {k}: {facts[k]:.4g}" for k in keys if k in facts]
+    lines += [f"  {k}: {v:.4g}" for k, v in facts.items() if k not in keys]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point (``make_bags``).
+
+    Args:
+        argv: arguments (None: ``sys.argv[1:]``).
+
+    Returns:
+        Exit code: 0 success, 1 check found differences, 2 error.
+    """
+    parser = argparse.ArgumentParser(
+        prog="make_bags", description="Generate the reference manoeuvre bags."
+    )
+    parser.add_argument("--config", type=Path, default=None, help="manoeuvres YAML")
+    parser.add_argument("--out", type=Path, default=None, help="target folder (bags/)")
+    parser.add_argument("--only", nargs="+", default=(), help="manoeuvre names")
+    parser.add_argument(
+        "--force", action="store_true", help="replace bags written by make_bags before"
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="regenerate into a temporary folder and compare with --out",
+    )
+    args = parser.parse_args(argv)
+    try:
+        config = load_generator_config(args.config)
+        if args.out is None:
+            from rms_planner.paths import bags_dir  # noqa: PLC0415
+
+            out = bags_dir()
+        else:
+            out = args.out
+        if args.check:
+            problems = check_bags(config, out, only=args.only)
+            for line in problems:
+                print(line, file=sys.stderr)
+            print("bags match their regeneration" if not problems else "bags differ")
+            return 1 if problems else 0
+        for path, facts in write_bags(config, out, only=args.only, force=args.force):
+            print(f"wrote {path}")
+            print(_format(path.name, facts))
+    except RmsError as exc:
+        print(f"make_bags: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
