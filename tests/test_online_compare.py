@@ -1,0 +1,108 @@
+"""The comparison report on a short synthetic bag: files, keys and independent numbers."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from _online_helpers import G, lane_change
+from rms_planner import KUKA_PERIOD_S
+from rms_planner.compare import METHODS, main
+from rms_planner.cost import standstill
+from rms_planner.online import load_online_config
+from rms_planner.preprocess import prepare_reference
+from rms_planner.reference import MotionReference
+from rms_planner.reference_io import write_reference_bag
+
+REQUIRED_KEYS = {
+    "case",
+    "method",
+    "cost",
+    "terms",
+    "rmse",
+    "correlation",
+    "peak_limit_use",
+    "violations",
+    "compute_time_s",
+}
+
+
+def _short_reference() -> MotionReference:
+    """1.2 s of a lane change's first swing (short horizon: a cheap offline problem)."""
+    full = lane_change(18.0)
+    k0 = int(0.9 / KUKA_PERIOD_S)
+    sl = slice(k0, k0 + 100)
+    return MotionReference(
+        full.specific_force_head[sl], full.angular_velocity_head[sl], name="short"
+    )
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("compare")
+    bag = write_reference_bag(root / "short_swing", _short_reference())
+    out = root / "out"
+    code = main(["--bag", str(bag), "--out", str(out), "--max-iterations", "15"])
+    assert code == 0
+    return out
+
+
+def test_writes_markdown_png_and_json(report_dir: Path) -> None:
+    md = (report_dir / "report.md").read_text(encoding="utf-8")
+    assert "## short_swing" in md
+    for method in METHODS:
+        assert f"| {method} |" in md
+        png = report_dir / f"short_swing_{method}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (report_dir / "short_swing_overview.png").is_file()
+    rows = json.loads((report_dir / "results.json").read_text(encoding="utf-8"))
+    assert [r["method"] for r in rows] == list(METHODS)
+    for row in rows:
+        assert row.keys() >= REQUIRED_KEYS
+        assert row["case"] == "short_swing"
+        assert row["error"] is None, row["error"]
+        assert set(row["terms"]) == {"a_abs", "a_dir", "w_abs", "w_dir", "tuning"}
+        for key in ("rmse", "correlation"):
+            assert len(row[key]["specific_force"]) == 3
+            assert len(row[key]["angular_velocity"]) == 3
+        assert len(row["peak_limit_use"]["acceleration"]) == 7
+        assert isinstance(row["violations"], int)
+        assert row["compute_time_s"] >= 0.0
+        if row["method"] != "offline_full_tuned":
+            assert row["weights"] == {"alpha": 0.3, "beta": 0.3, "gamma": 0.8, "tuned": False}
+            assert np.isclose(sum(row["terms"].values()), row["cost"])
+    tuned = rows[-1]
+    assert tuned["weights"]["gamma"] == 0.2 and tuned["weights"]["tuned"] is True
+    assert "cost_common_weights" in tuned["extra"]
+
+
+def test_numbers_come_from_the_independent_evaluation(report_dir: Path) -> None:
+    rows = {r["method"]: r for r in json.loads((report_dir / "results.json").read_text())}
+    # The standstill row equals the cost module's standstill cost of the bag's reference.
+    from rms_planner.reference_io import read_reference
+
+    reference = read_reference(report_dir.parent / "short_swing")
+    prepared = prepare_reference(reference)
+    still = standstill(
+        prepared.specific_force_head,
+        prepared.angular_velocity_filtered,
+        [0.0, 0.0, G],
+        KUKA_PERIOD_S,
+        0.3,
+        0.3,
+        0.8,
+    )
+    # (q0 is cached to 1e-6 rad, so the occupant is upright to about 1e-6.)
+    assert rows["standstill"]["cost"] == pytest.approx(still.total, rel=1e-5)
+    assert rows["standstill"]["correlation"]["specific_force"] == [None, None, None]
+    # The online planner is safe and better than standing still on this swing.
+    assert rows["online"]["violations"] == 0
+    assert rows["online"]["cost"] < rows["standstill"]["cost"]
+    assert rows["online"]["extra"]["step_time_mean_s"] > 0.0
+    assert rows["online"]["peak_limit_use"]["max"] <= 1.0 + 1e-6
+    # The offline rows start in the online planner's fixed start pose.
+    q0 = load_online_config().q0
+    for method in ("offline_k21", "offline_k43", "offline_full"):
+        assert np.allclose(rows[method]["extra"]["q0"], q0, atol=1e-9)
