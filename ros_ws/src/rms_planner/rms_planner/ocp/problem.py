@@ -1,0 +1,126 @@
+"""The NLP handed to the solvers, independent of the discretisation that produced it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from rms_planner.options import Trajectory
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint limits in JOINT_NAMES order (rad, rad/s, rad/s^2; rail m, m/s, m/s^2).
+
+    Attributes:
+        q_min: (7,) lower position limits.
+        q_max: (7,) upper position limits.
+        qd_max: (7,) symmetric velocity limits.
+        qdd_max: (7,) symmetric acceleration limits.
+    """
+
+    q_min: NDArray[np.float64]
+    q_max: NDArray[np.float64]
+    qd_max: NDArray[np.float64]
+    qdd_max: NDArray[np.float64]
+
+    @classmethod
+    def from_robot(cls, robot: object) -> JointLimits:
+        """Take the limit arrays of a :class:`rms_planner.robot.RobotModel`."""
+        return cls(
+            q_min=np.asarray(robot.q_min, dtype=np.float64),  # type: ignore[attr-defined]
+            q_max=np.asarray(robot.q_max, dtype=np.float64),  # type: ignore[attr-defined]
+            qd_max=np.asarray(robot.qd_max, dtype=np.float64),  # type: ignore[attr-defined]
+            qdd_max=np.asarray(robot.qdd_max, dtype=np.float64),  # type: ignore[attr-defined]
+        )
+
+    def position_margin(self, dt_s: float) -> NDArray[np.float64]:
+        """Tightening of the sampled position bounds that keeps q within limits between samples.
+
+        Inside one 12 ms interval the acceleration u is constant, so q(tau) is a parabola.
+        A parabola of curvature u exceeds the chord through its end points by at most
+        ``|u| dt^2 / 8`` (at the middle), so ``max q(tau) <= max(q_k, q_k+1) + |u| dt^2/8``.
+        Requiring the samples inside ``[q_min + m, q_max - m]`` with
+        ``m = qdd_max dt^2 / 8`` is therefore an exact sufficient condition for the
+        whole interval; it is linear (a box bound), stage-local and costs at most m
+        (4e-5 rad at 2.2 rad/s^2) of the range.
+
+        Args:
+            dt_s: sample period, s.
+
+        Returns:
+            (7,) margins m.
+        """
+        return self.qdd_max * dt_s**2 / 8.0
+
+
+@dataclass
+class Nlp:
+    """A discretised planning problem as a CasADi NLP plus its variable layout.
+
+    Attributes:
+        x: decision variables (MX column).
+        p: parameters: the stage data ``r`` of every sample (12 N, column-major).
+        f: objective (MX scalar), the thesis's cost (plus eq. 5.3 when tuned).
+        g: constraints (MX column).
+        grad_f: ``(x, p) -> (f, grad f)``.
+        jac_g: ``(x, p) -> (g, jac g)``.
+        hess_lag: ``(x, p, lam_f, lam_g) -> triu(hess(lam_f f + lam_g' g))``.
+        lbx, ubx: variable bounds.
+        lbg, ubg: constraint bounds.
+        equality: per constraint, True for equalities (needed by FATROP).
+        unpack: x vector -> ((q, qd, qdd) each (N, 7), alpha, beta, q0).
+        pack: ((q, qd, qdd), alpha, beta) -> x vector (initial guess).
+        label: ``"full"`` or ``"bspline_k<k>"``.
+        stage_structure: True if the variables/constraints are ordered stage-wise for FATROP.
+        n_free: the discretisation's own variable count (all NLP variables for ``full``;
+            7 (k + 2) spline coefficients, plus a free start pose and tuned alpha, beta,
+            for ``bspline``, whose NLP also carries the sampled trajectory).
+        coefficients: x vector -> (n_c, 7) spline coefficients (empty for ``full``).
+        start_rows: rows of ``q_0 = q_start`` (bounds carry the start pose).
+        rate_rows: rows of ``|omega_P|^2`` (upper bound thres^2 on T_lower, inf else).
+        rate_stages: the stage of each rate row.
+        n_samples: N.
+        p_value: the parameter values (stage data, column-major 12 x N).
+    """
+
+    x: ca.MX
+    p: ca.MX
+    f: ca.MX
+    g: ca.MX
+    grad_f: ca.Function
+    jac_g: ca.Function
+    hess_lag: ca.Function
+    lbx: NDArray[np.float64]
+    ubx: NDArray[np.float64]
+    lbg: NDArray[np.float64]
+    ubg: NDArray[np.float64]
+    equality: list[bool]
+    unpack: Callable[[NDArray[np.float64]], tuple[Trajectory, float, float]]
+    pack: Callable[[Trajectory, float, float], NDArray[np.float64]]
+    label: str
+    stage_structure: bool
+    n_free: int
+    coefficients: Callable[[NDArray[np.float64]], NDArray[np.float64]]
+    start_rows: NDArray[np.int_]
+    rate_rows: NDArray[np.int_]
+    rate_stages: NDArray[np.int_]
+    n_samples: int
+    p_value: NDArray[np.float64] | None = None
+
+    @property
+    def n_variables(self) -> int:
+        """Number of decision variables."""
+        return int(self.x.numel())
+
+    @property
+    def n_constraints(self) -> int:
+        """Number of constraint rows."""
+        return int(self.g.numel())
+
+
+__all__ = ["JointLimits", "Nlp"]

@@ -1,0 +1,361 @@
+"""The offline planner: reference in, verified joint trajectory out.
+
+``plan`` validates everything first (reference, options against the robot) and only
+then builds and solves the optimal-control problem of :mod:`rms_planner.ocp`. After the
+solve the published trajectory is re-integrated from its accelerations with the exact
+double-integrator recursion (so it is consistent to rounding), and it is evaluated with
+code independent of the optimiser: the perceived motion by numeric Pinocchio
+(:func:`rms_planner.verify.perceived_motion`), the cost in numpy
+(:func:`rms_planner.cost.evaluate_cost`), the limits by
+:func:`rms_planner.verify.verify_trajectory`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rms_planner import JOINT_NAMES
+from rms_planner.cost import evaluate_cost, standstill
+from rms_planner.errors import MotionReferenceError, OptionsError
+from rms_planner.ocp.bspline import basis_matrix
+from rms_planner.ocp.full import build_full, with_data
+from rms_planner.ocp.problem import JointLimits, Nlp
+from rms_planner.ocp.solve import ProgressInfo, SolveOutcome, solve_nlp
+from rms_planner.ocp.stage import StageLibrary, stage_library
+from rms_planner.options import (
+    PlannerOptions,
+    Trajectory,
+    check_trajectory,
+    start_configuration,
+    validate_options,
+)
+from rms_planner.preprocess import PreparedReference, prepare_reference
+from rms_planner.reference import MotionReference
+from rms_planner.result import PlanResult
+
+if TYPE_CHECKING:
+    from rms_planner.robot import RobotModel
+
+_LIBRARIES: dict[tuple[int, bool], tuple[object, StageLibrary]] = {}
+
+
+def _library(robot: RobotModel, tuned: bool) -> StageLibrary:
+    """The (compiled, cached) stage library of a robot model."""
+    key = (id(robot), tuned)
+    hit = _LIBRARIES.get(key)
+    if hit is not None and hit[0] is robot:
+        return hit[1]
+    from rms_planner.kinematics import head_motion_function  # noqa: PLC0415
+
+    lib = stage_library(head_motion_function(robot), tuned=tuned)
+    _LIBRARIES[key] = (robot, lib)
+    return lib
+
+
+def clear_caches() -> None:
+    """Forget cached NLP structures and solvers (the compiled stage library stays on disk).
+
+    The benchmark calls this before every run so that its setup times are those of a
+    first plan.
+    """
+    from rms_planner.ocp import solve as _solve  # noqa: PLC0415
+
+    _STRUCTURES.clear()
+    _solve.clear_solver_cache()
+
+
+def integrate(
+    q0: NDArray[np.float64], qdd: NDArray[np.float64], dt_s: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Positions and velocities from rest at ``q0`` under held accelerations.
+
+    ``q[k+1] = q[k] + dt qd[k] + dt^2/2 qdd[k]``, ``qd[k+1] = qd[k] + dt qdd[k]``,
+    ``qd[0] = 0``.
+
+    Args:
+        q0: (7,) start pose.
+        qdd: (N, 7) accelerations.
+        dt_s: period, s.
+
+    Returns:
+        (q, qd), each (N, 7).
+    """
+    n = qdd.shape[0]
+    qd = np.zeros_like(qdd)
+    qd[1:] = np.cumsum(qdd[:-1] * dt_s, axis=0)
+    q = np.empty_like(qdd)
+    q[0] = q0
+    q[1:] = q0 + np.cumsum(qd[:-1] * dt_s + 0.5 * dt_s * dt_s * qdd[:-1], axis=0)
+    assert q.shape[0] == n
+    return q, qd
+
+
+def _warm_start(
+    reference: MotionReference,
+    robot: RobotModel,
+    options: PlannerOptions,
+    q0: NDArray[np.float64],
+) -> Trajectory:
+    n = reference.n_samples
+    if options.warm_start == "zero":
+        return np.tile(q0, (n, 1)), np.zeros((n, 7)), np.zeros((n, 7))
+    if options.warm_start == "supplied":
+        return check_trajectory(options.warm_start_trajectory, n, "warm_start_trajectory")
+    provider = options.warm_start_provider
+    if provider is None:
+        try:
+            from rms_planner.online import plan_online  # noqa: PLC0415
+        except ImportError as exc:
+            msg = f"warm_start: 'online' needs rms_planner.online.plan_online ({exc})"
+            raise OptionsError(msg) from exc
+        provider = plan_online
+    out = provider(reference, robot)
+    if hasattr(out, "q") and hasattr(out, "qd") and hasattr(out, "qdd"):
+        out = (out.q, out.qd, out.qdd)
+    return check_trajectory(out, n, "warm_start (online)")
+
+
+_STRUCTURES: dict[tuple[object, ...], tuple[object, Nlp]] = {}
+_MAX_CACHED_STRUCTURES = 8
+
+
+def _build(
+    prep: PreparedReference,
+    robot: RobotModel,
+    library: StageLibrary,
+    *,
+    options: PlannerOptions,
+    q0: NDArray[np.float64],
+    knots: int | None,
+) -> Nlp:
+    """The NLP of a reference, reusing a cached structure of the same shape.
+
+    The structure depends on N, the discretisation, the flags and the robot's limits
+    only; the reference, the weights and a fixed start pose are data
+    (:func:`rms_planner.ocp.full.with_data`), so planning a second reference of the same
+    length (or the same one with other weights) rebuilds nothing and reuses the solver.
+    """
+    key = (id(robot), id(library), prep.n_samples, options.optimise_start, knots)
+    hit = _STRUCTURES.get(key)
+    if hit is not None and hit[0] is robot:
+        return with_data(
+            hit[1],
+            prep,
+            alpha=options.alpha,
+            beta=options.beta,
+            gamma=options.gamma,
+            q_start=q0,
+        )
+    basis = None
+    label = "full"
+    if knots is not None:
+        basis = basis_matrix(knots, prep.n_samples, prep.dt_s)
+        label = f"bspline_k{knots}"
+    nlp = build_full(
+        prep,
+        JointLimits.from_robot(robot),
+        library,
+        alpha=options.alpha,
+        beta=options.beta,
+        gamma=options.gamma,
+        q_start=q0,
+        optimise_start=options.optimise_start,
+        control_basis=basis,
+        label=label,
+    )
+    _STRUCTURES[key] = (robot, nlp)
+    while len(_STRUCTURES) > _MAX_CACHED_STRUCTURES:
+        _STRUCTURES.pop(next(iter(_STRUCTURES)))
+    return nlp
+
+
+def plan(
+    reference: MotionReference,
+    options: PlannerOptions = PlannerOptions(),  # noqa: B008
+    *,
+    robot: RobotModel | None = None,
+    progress: Callable[[ProgressInfo], None] | None = None,
+) -> PlanResult:
+    """Plan the joint trajectory that best renders a motion reference.
+
+    Args:
+        reference: the motion reference (validated: 12 ms, N >= 2, finite).
+        options: planner options (validated against the robot before anything runs).
+        robot: the robot model; None loads the configured one.
+        progress: called with solver progress (IPOPT: every iteration; FATROP: once).
+
+    Returns:
+        The plan. A solve that did not converge is returned with ``success=False``, its
+        last iterate and the solver's status; it is never reported as a success.
+
+    Raises:
+        MotionReferenceError: ``reference`` is not a MotionReference.
+        OptionsError: an option is invalid (names the field).
+        SolverError: the solver could not be created or run.
+    """
+    if not isinstance(reference, MotionReference):
+        msg = f"reference: expected a MotionReference, got {type(reference).__name__}"
+        raise MotionReferenceError(msg)
+    if not isinstance(options, PlannerOptions):
+        msg = f"options: expected PlannerOptions, got {type(options).__name__}"
+        raise OptionsError(msg)
+    if robot is None:
+        from rms_planner.robot import load_robot  # noqa: PLC0415
+
+        robot = load_robot()
+    validate_options(options, robot, n_samples=reference.n_samples)
+    q_start = start_configuration(options, robot)
+    t_setup = time.perf_counter()
+    warm = _warm_start(reference, robot, options, q_start)
+    if options.warm_start != "zero" and options.start_configuration is None:
+        # No start pose was asked for: start where the warm-start trajectory starts (the
+        # online planner's fixed start pose), so the initial guess is feasible.
+        q_start = np.array(warm[0][0], dtype=np.float64)
+        if not robot.within_limits(q_start):
+            msg = f"warm_start: the warm-start trajectory starts outside the limits: {q_start}"
+            raise OptionsError(msg)
+    prep = prepare_reference(reference)
+    library = _library(robot, options.tune_alpha_beta)
+    knots = options.bspline_knots if options.discretisation == "bspline" else None
+    nlp = _build(prep, robot, library, options=options, q0=q_start, knots=knots)
+    setup_time = time.perf_counter() - t_setup
+    outcome = solve_nlp(
+        nlp,
+        options.solver,
+        nlp.pack(warm, options.alpha, options.beta),
+        max_iterations=options.max_iterations,
+        tolerance=options.tolerance,
+        max_time_s=options.max_time_s,
+        progress=progress,
+        warm=options.warm_start != "zero",
+    )
+    setup_time += outcome.setup_time_s
+    solve_time = outcome.solve_time_s
+    iterations = outcome.iterations
+    history = list(outcome.history)
+    if knots is not None and options.bspline_refine:
+        (q_c, qd_c, qdd_c), a_c, b_c = nlp.unpack(outcome.x)
+        t_setup = time.perf_counter()
+        fine_options = dataclasses.replace(options, alpha=a_c, beta=b_c)
+        nlp = _build(prep, robot, library, options=fine_options, q0=q_c[0], knots=2 * knots + 1)
+        setup_time += time.perf_counter() - t_setup
+        outcome = solve_nlp(
+            nlp,
+            options.solver,
+            nlp.pack((q_c, qd_c, qdd_c), a_c, b_c),
+            max_iterations=options.max_iterations,
+            tolerance=options.tolerance,
+            max_time_s=options.max_time_s,
+            progress=progress,
+            warm=True,
+        )
+        setup_time += outcome.setup_time_s
+        solve_time += outcome.solve_time_s
+        iterations += outcome.iterations
+        history += outcome.history
+    return evaluate_plan(
+        reference,
+        prep,
+        robot,
+        nlp,
+        outcome,
+        options=options,
+        solve_time_s=solve_time,
+        setup_time_s=setup_time,
+        iterations=iterations,
+        history=history,
+    )
+
+
+def evaluate_plan(
+    reference: MotionReference,
+    prep: PreparedReference,
+    robot: RobotModel,
+    nlp: Nlp,
+    outcome: SolveOutcome,
+    *,
+    options: PlannerOptions,
+    solve_time_s: float,
+    setup_time_s: float,
+    iterations: int,
+    history: list[ProgressInfo],
+) -> PlanResult:
+    """Turn a solver outcome into a :class:`PlanResult` with the independent checks."""
+    from rms_planner.verify import perceived_motion, verify_trajectory  # noqa: PLC0415
+
+    (q_sol, _, qdd), alpha, beta = nlp.unpack(outcome.x)
+    if not options.tune_alpha_beta:
+        alpha, beta = options.alpha, options.beta
+    q0 = np.asarray(q_sol[0], dtype=np.float64)
+    qdd = np.asarray(qdd, dtype=np.float64)
+    qdd[-1] = 0.0
+    q, qd = integrate(q0, qdd, prep.dt_s)
+    f_p, w_p = perceived_motion(robot, q, qd, qdd)
+    f_ref = np.asarray(prep.specific_force_head)
+    w_ref = np.asarray(prep.angular_velocity_filtered)
+    a_eval = min(max(alpha, 1e-9), 1.0)
+    b_eval = min(max(beta, 1e-9), 1.0)
+    terms = evaluate_cost(
+        f_ref,
+        w_ref,
+        f_p,
+        w_p,
+        prep.dt_s,
+        a_eval,
+        b_eval,
+        options.gamma,
+        tuning=options.tune_alpha_beta,
+    )
+    zero = np.zeros((1, len(JOINT_NAMES)))
+    f_rest, _ = perceived_motion(robot, q0[None, :], zero, zero)
+    still = standstill(f_ref, w_ref, f_rest[0], prep.dt_s, a_eval, b_eval, options.gamma)
+    report = verify_trajectory(
+        robot, prep.dt_s, q, qd, qdd, require_start_at_rest=True, require_end_at_rest=True
+    )
+    rms_f = np.sqrt(np.mean((f_ref - f_p) ** 2, axis=0))
+    rms_w = np.sqrt(np.mean((w_ref - w_p) ** 2, axis=0))
+    for arr in (q, qd, qdd, f_p, w_p):
+        arr.setflags(write=False)
+    return PlanResult(
+        success=bool(outcome.success and report.ok),
+        solver_success=bool(outcome.success),
+        status=outcome.status,
+        iterations=int(iterations),
+        solve_time_s=float(solve_time_s),
+        setup_time_s=float(setup_time_s),
+        t_s=prep.t_s,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        specific_force_head=f_p,
+        angular_velocity_head=w_p,
+        reference_specific_force=f_ref,
+        reference_angular_velocity_filtered=w_ref,
+        higher=np.asarray(prep.higher),
+        cost=terms.total,
+        terms=terms.as_dict(),
+        objective=float(outcome.objective),
+        standstill_cost=still.total,
+        alpha=float(alpha),
+        beta=float(beta),
+        gamma=float(options.gamma),
+        q0=q0,
+        n_variables=int(nlp.n_free),
+        n_nlp_variables=int(nlp.n_variables),
+        discretisation=nlp.label,
+        solver=options.solver,
+        verification=report,
+        rms_specific_force=rms_f,
+        rms_angular_velocity=rms_w,
+        progress=history,
+        reference_name=reference.name,
+    )
+
+
+__all__ = ["clear_caches", "evaluate_plan", "integrate", "plan"]

@@ -1,0 +1,134 @@
+"""The outcome of one offline planning run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rms_planner.ocp.solve import ProgressInfo
+
+if TYPE_CHECKING:
+    from rms_planner.verify import VerificationReport
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned trajectory with its independent evaluation.
+
+    The perceived motion, the cost terms and the verification are computed *after* the
+    solve from the published samples with independent code (numeric Pinocchio in
+    :func:`rms_planner.verify.perceived_motion`, numpy in :mod:`rms_planner.cost`), not
+    taken from the optimiser.
+
+    Attributes:
+        success: the solver converged AND the independent check found no violation.
+        solver_success: the solver reported convergence.
+        status: the solver's return status (e.g. ``Solve_Succeeded``).
+        iterations: solver iterations (summed over the refinement steps).
+        solve_time_s: wall time inside the solver(s), s.
+        setup_time_s: wall time to build the problem(s) and solver(s), s.
+        t_s: (N,) sample times from 0, s.
+        q: (N, 7) joint positions, JOINT_NAMES order, rad / m.
+        qd: (N, 7) joint velocities, rad/s / m/s.
+        qdd: (N, 7) joint accelerations held over [t_k, t_k+1), rad/s^2 / m/s^2.
+        specific_force_head: (N, 3) perceived specific force (IMU convention), m/s^2.
+        angular_velocity_head: (N, 3) perceived angular velocity, rad/s.
+        reference_specific_force: (N, 3) the reference specific force, m/s^2.
+        reference_angular_velocity_filtered: (N, 3) the high-pass filtered reference
+            rate the cost compares against, rad/s.
+        higher: (N,) True on T_higher.
+        cost: total cost (numpy evaluation of the perceived motion).
+        terms: cost terms ``a_abs, a_dir, w_abs, w_dir, tuning``.
+        objective: the solver's objective at the returned iterate (should equal cost).
+        standstill_cost: cost of standing still at the start pose with the same weights.
+        alpha: alpha used (tuned value when tuned).
+        beta: beta used.
+        gamma: gamma used.
+        q0: (7,) start configuration used.
+        n_variables: the discretisation's variable count (full: all NLP variables;
+            bspline: 7 (k + 2) coefficients (+ q0, alpha, beta when free)).
+        n_nlp_variables: variables of the NLP handed to the solver.
+        discretisation: ``"full"`` or ``"bspline_k<k>"``.
+        solver: ``"fatrop"`` or ``"ipopt"``.
+        verification: the independent limit check.
+        rms_specific_force: (3,) RMS of reference - perceived specific force, m/s^2.
+        rms_angular_velocity: (3,) RMS of filtered reference - perceived rate, rad/s.
+        progress: the reported solver iterations.
+        reference_name: the manoeuvre's name.
+    """
+
+    success: bool
+    solver_success: bool
+    status: str
+    iterations: int
+    solve_time_s: float
+    setup_time_s: float
+    t_s: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
+    qdd: NDArray[np.float64]
+    specific_force_head: NDArray[np.float64]
+    angular_velocity_head: NDArray[np.float64]
+    reference_specific_force: NDArray[np.float64]
+    reference_angular_velocity_filtered: NDArray[np.float64]
+    higher: NDArray[np.bool_]
+    cost: float
+    terms: dict[str, float]
+    objective: float
+    standstill_cost: float
+    alpha: float
+    beta: float
+    gamma: float
+    q0: NDArray[np.float64]
+    n_variables: int
+    n_nlp_variables: int
+    discretisation: str
+    solver: str
+    verification: VerificationReport
+    rms_specific_force: NDArray[np.float64]
+    rms_angular_velocity: NDArray[np.float64]
+    progress: list[ProgressInfo] = field(default_factory=list)
+    reference_name: str = "reference"
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples N."""
+        return int(self.q.shape[0])
+
+    @property
+    def violations(self) -> int:
+        """Limit violations found by the independent check."""
+        return int(self.verification.n_violations)
+
+    def summary(self) -> dict[str, object]:
+        """A flat, JSON-serialisable summary (the fields of one bench line)."""
+        return {
+            "case": self.reference_name,
+            "solver": self.solver,
+            "discretisation": self.discretisation,
+            "n_variables": self.n_variables,
+            "n_nlp_variables": self.n_nlp_variables,
+            "iterations": self.iterations,
+            "status": self.status,
+            "success": self.success,
+            "solve_time_s": round(self.solve_time_s, 4),
+            "setup_time_s": round(self.setup_time_s, 4),
+            "cost": self.cost,
+            "objective": self.objective,
+            "standstill_cost": self.standstill_cost,
+            "cost_ratio": self.cost / self.standstill_cost if self.standstill_cost else None,
+            "terms": self.terms,
+            "alpha": self.alpha,
+            "beta": self.beta,
+            "gamma": self.gamma,
+            "q0": [float(v) for v in self.q0],
+            "violations": self.violations,
+            "rms_specific_force": [float(v) for v in self.rms_specific_force],
+            "rms_angular_velocity": [float(v) for v in self.rms_angular_velocity],
+        }
+
+
+__all__ = ["PlanResult", "ProgressInfo"]

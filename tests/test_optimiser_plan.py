@@ -1,0 +1,196 @@
+"""End-to-end plans on short horizons, shared problem factory across both solvers."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+from _optimiser_helpers import (
+    OBJECTIVE_RTOL,
+    SOLVERS,
+    lateral_pulse_reference,
+    real_robot,
+    rest_reference,
+)
+from rms_planner.ocp.bspline import basis_matrix, project
+from rms_planner.options import PlannerOptions
+from rms_planner.planner import plan
+from rms_planner.verify import perceived_motion, verify_trajectory
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return real_robot()
+
+
+@pytest.fixture(scope="module")
+def pulse():
+    return lateral_pulse_reference(1.2, peak_lateral_m_s2=1.0, peak_yaw_rad_s=0.25)
+
+
+@pytest.fixture(scope="module")
+def solved(robot, pulse):
+    return {s: plan(pulse, PlannerOptions(solver=s), robot=robot) for s in SOLVERS}
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_full_plan_converges_and_passes_the_independent_check(solved, solver: str) -> None:
+    result = solved[solver]
+    assert result.solver_success, result.status
+    assert result.success
+    assert result.violations == 0
+    assert result.verification.start_at_rest and result.verification.end_at_rest
+    assert np.all(result.qd[0] == 0.0)
+    assert np.max(np.abs(result.qd[-1])) < 1e-9
+    assert np.all(result.qdd[-1] == 0.0)
+    assert result.cost < 0.2 * result.standstill_cost
+    assert result.discretisation == "full"
+    assert result.n_variables == result.n_nlp_variables == (result.n_samples - 1) * 21 + 14
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_objective_equals_the_independent_numpy_cost(solved, solver: str) -> None:
+    result = solved[solver]
+    assert result.objective == pytest.approx(result.cost, rel=OBJECTIVE_RTOL)
+    assert sum(v for k, v in result.terms.items() if k != "total") == pytest.approx(result.cost)
+
+
+def test_both_solvers_find_the_same_optimum(solved) -> None:
+    a, b = solved["ipopt"], solved["fatrop"]
+    assert a.cost == pytest.approx(b.cost, rel=1e-3)
+    assert np.max(np.abs(a.q - b.q)) < 1e-2
+
+
+def test_perceived_motion_is_the_independent_one(robot, solved) -> None:
+    result = solved["fatrop"]
+    f, w = perceived_motion(robot, result.q, result.qd, result.qdd)
+    assert np.array_equal(f, result.specific_force_head)
+    assert np.array_equal(w, result.angular_velocity_head)
+
+
+def test_position_limits_hold_between_samples(robot) -> None:
+    # position ranges only 6 mrad / 6 mm wide around the start force the solution onto
+    # its bounds
+    start = np.array(robot.q_start, dtype=float)
+    q_min, q_max = start - 0.003, start + 0.003
+    for arr in (q_min, q_max):
+        arr.setflags(write=False)
+    tight = dataclasses.replace(robot, q_min=q_min, q_max=q_max)
+    ref = lateral_pulse_reference(1.2, peak_lateral_m_s2=1.5, peak_yaw_rad_s=0.0)
+    result = plan(ref, PlannerOptions(solver="fatrop"), robot=tight)
+    assert result.solver_success, result.status
+    assert np.max(np.maximum(result.q - q_max, q_min - result.q)) > -1e-4  # bounds active
+    tau = np.linspace(0.0, 0.012, 51)
+    dense = (
+        result.q[:-1, None, :]
+        + result.qd[:-1, None, :] * tau[None, :, None]
+        + 0.5 * result.qdd[:-1, None, :] * tau[None, :, None] ** 2
+    )
+    assert np.all(dense <= q_max + 1e-9)
+    assert np.all(dense >= q_min - 1e-9)
+    report = verify_trajectory(tight, 0.012, result.q, result.qd, result.qdd)
+    assert report.ok, report.summary()
+
+
+def test_bspline_plan_and_refinement(robot, pulse) -> None:
+    coarse = plan(
+        pulse,
+        PlannerOptions(solver="ipopt", discretisation="bspline", bspline_knots=5),
+        robot=robot,
+    )
+    assert coarse.success, coarse.status
+    assert coarse.discretisation == "bspline_k5"
+    assert coarse.n_variables == 7 * 7
+    assert coarse.objective == pytest.approx(coarse.cost, rel=OBJECTIVE_RTOL)
+    # the held accelerations are the sampled spline
+    b = basis_matrix(5, pulse.n_samples, 0.012)
+    fitted = b @ project(b[:-1], coarse.qdd[:-1])
+    assert np.allclose(fitted[:-1], coarse.qdd[:-1], atol=1e-6)
+    fine = plan(
+        pulse,
+        PlannerOptions(
+            solver="ipopt", discretisation="bspline", bspline_knots=5, bspline_refine=True
+        ),
+        robot=robot,
+    )
+    assert fine.success, fine.status
+    assert fine.discretisation == "bspline_k11"
+    assert fine.cost <= coarse.cost * (1 + 1e-6)
+    # warm start of the refinement: the coarse optimum projected on the finer basis
+    bf = basis_matrix(11, pulse.n_samples, 0.012)
+    approx = bf[:-1] @ project(bf[:-1], coarse.qdd[:-1])
+    assert np.linalg.norm(approx - coarse.qdd[:-1]) < 0.1 * np.linalg.norm(coarse.qdd)
+
+
+def test_tuned_weights_rise_towards_one_on_a_feasible_reference(robot) -> None:
+    ref = lateral_pulse_reference(1.0, peak_lateral_m_s2=0.3, peak_yaw_rad_s=0.0)
+    options = PlannerOptions(
+        alpha=0.3, beta=0.3, gamma=0.2, tune_alpha_beta=True, optimise_start=True
+    )
+    result = plan(ref, options, robot=robot)
+    assert result.success, result.status
+    assert result.alpha > 0.9 and result.beta > 0.9
+    assert result.terms["tuning"] == pytest.approx(1 / result.alpha + 1 / result.beta - 2)
+    assert result.objective == pytest.approx(result.cost, rel=OBJECTIVE_RTOL)
+    assert robot.within_limits(result.q0)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_iteration_limit_is_reported_as_failure_with_the_last_iterate(
+    robot,
+    pulse,
+    solver: str,
+) -> None:
+    result = plan(pulse, PlannerOptions(solver=solver, max_iterations=1), robot=robot)
+    assert not result.solver_success
+    assert not result.success
+    assert result.iterations <= 2
+    assert result.q.shape == (pulse.n_samples, 7)
+    assert np.isfinite(result.q).all()
+
+
+def test_ipopt_reports_progress_every_iteration(robot, pulse) -> None:
+    seen = []
+    result = plan(pulse, PlannerOptions(solver="ipopt"), robot=robot, progress=seen.append)
+    assert [p.iteration for p in seen] == list(range(len(seen)))
+    assert len(seen) == result.iterations + 1
+    assert seen[-1].objective == pytest.approx(result.objective, rel=1e-9)
+    assert seen[-1].infeasibility < 1e-6
+    assert all(b.elapsed_s >= a.elapsed_s for a, b in itertools.pairwise(seen))
+
+
+def test_supplied_warm_start_from_the_optimum_converges_fast(robot, pulse, solved) -> None:
+    best = solved["ipopt"]
+    options = PlannerOptions(
+        solver="ipopt", warm_start="supplied", warm_start_trajectory=(best.q, best.qd, best.qdd)
+    )
+    again = plan(pulse, options, robot=robot)
+    assert again.success
+    assert again.iterations < best.iterations
+    assert again.cost == pytest.approx(best.cost, rel=1e-4)
+
+
+def test_rest_reference_keeps_the_robot_still(robot) -> None:
+    result = plan(rest_reference(0.6), PlannerOptions(solver="fatrop"), robot=robot)
+    assert result.success
+    assert np.max(np.abs(result.qd)) < 1e-4
+
+
+def test_fatrop_reports_progress_live_from_its_log(robot, pulse, capfd) -> None:
+    seen = []
+    result = plan(pulse, PlannerOptions(solver="fatrop"), robot=robot, progress=seen.append)
+    assert result.success
+    assert [p.iteration for p in seen] == list(range(result.iterations + 1))
+    assert seen[-1].objective == pytest.approx(result.objective, rel=1e-8)
+    assert seen[0].elapsed_s < seen[-1].elapsed_s
+    print("stdout still works")
+    assert "stdout still works" in capfd.readouterr().out
+
+
+def test_ipopt_wall_time_limit_is_reported_as_failure(robot, pulse) -> None:
+    result = plan(pulse, PlannerOptions(solver="ipopt", max_time_s=1e-4), robot=robot)
+    assert not result.success
+    assert "WallTime" in result.status or "Time" in result.status, result.status
+    assert np.isfinite(result.q).all()
