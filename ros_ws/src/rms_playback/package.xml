@@ -15,6 +15,7 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- Not in rosdep's keys for Jazzy; installed with pip (see README): pin, rosbags,
        mcap, mcap-ros2-support, rerun-sdk. -->

@@ -40,8 +40,9 @@ uint32 bspline_knots 21
 # warm-started from that optimum, as the thesis does.
 bool bspline_refine
 
-# NLP solver name: "fatrop" or "ipopt". Empty means the default ("fatrop").
-string solver "fatrop"
+# NLP solver name: "ipopt" or "fatrop" (FATROP: full discretisation only). Empty means
+# the planner's default ("ipopt").
+string solver "ipopt"
 # Iteration limit; 0 means the default (from config/planner.yaml).
 uint32 max_iterations
 # Wall-clock limit of the solve, s; 0 means none.

@@ -1,0 +1,46 @@
+# Parameters of the planner node (rms_planner planner_node) and the defaults of the
+# `plan` command's planner options. ROS 2 parameters-file format:
+#   ros2 run rms_planner planner_node --ros-args --params-file config/planner.yaml
+#   ros2 run rms_planner plan --params-file config/planner.yaml
+# Every value is validated when set (a bad value is refused with the reason).
+planner:
+  ros__parameters:
+    # Folder with robot.yaml, the URDF and limits.yaml; "" = the project's config/.
+    # (string, read-only)
+    config_dir: ""
+    options:
+      # Cost weights (thesis eq. 3.11-3.18), each strictly inside (0, 1) (double).
+      # alpha: specific-force magnitude weight; beta: angular-velocity magnitude weight
+      # (start values when tune_alpha_beta); gamma: specific force (gamma) against
+      # angular velocity (1 - gamma); the thesis settles on gamma = 0.2 (section 5.5).
+      alpha: 0.9
+      beta: 0.9
+      gamma: 0.2
+      # alpha, beta as decision variables in [0.01, 1] with the extra cost
+      # (1/alpha - 1) + (1/beta - 1) (thesis eq. 5.3) (bool).
+      tune_alpha_beta: true
+      # The start configuration q0 as a decision variable within the joint limits;
+      # the robot then starts where the manoeuvre is easiest (thesis section 5.5) (bool).
+      optimise_start: true
+      # Fixed start configuration / initial guess of q0: [] = q_start of robot.yaml, or 7
+      # values joint_a1..joint_a6 (rad), joint_e1 (m) (double array).
+      start_configuration: []
+      # "full" (one acceleration per 12 ms sample) or "bspline" (cubic B-spline per
+      # axis, thesis section 5.1.1; needs solver "ipopt") (string).
+      discretisation: "full"
+      # Interior knots per axis for "bspline", >= 1 (thesis: 21) (integer).
+      bspline_knots: 21
+      # B-spline only: solve with k, then refine to 2k + 1 knots warm-started (bool).
+      bspline_refine: false
+      # "ipopt" or "fatrop" (stage-wise, full discretisation only) (string). IPOPT is
+      # faster here end to end (FATROP's setup in CasADi grows with N^2; see bench).
+      solver: "ipopt"
+      # Iteration limit per solve, >= 1 (integer).
+      max_iterations: 500
+      # Wall-clock limit of a solve in s, 0 = none; IPOPT only (double).
+      max_time_s: 0.0
+      # Convergence tolerance (optimality and constraint violation), in (0, 1) (double).
+      tolerance: 1.0e-6
+      # Initial guess: "zero" (standing still at the start pose) or "online" (the online
+      # planner's washout solution) (string).
+      warm_start: "zero"

@@ -1,0 +1,43 @@
+# Parameters of the playback node (rms_playback playback_node), the 12 ms controller
+# stand-in. ROS 2 parameters-file format:
+#   ros2 run rms_playback playback_node --ros-args --params-file config/playback.yaml
+# Every value is validated (a bad value is refused with the reason).
+playback:
+  ros__parameters:
+    # Command period in s, (0, 1]; the KUKA controller cycle is 0.012 (double, read-only).
+    period_s: 0.012
+    # URDF text ("" = read urdf_path); the plan command passes the planner's
+    # /robot_description here (string, read-only).
+    robot_description: ""
+    # URDF file ("" = config/kr500_rail.urdf of the project) (string, read-only).
+    urdf_path: ""
+    # Acceleration limits ("" = config/limits.yaml of the project) (string, read-only).
+    limits_path: ""
+    # The occupant head frame of the URDF the perceived motion is computed for
+    # (string, read-only).
+    head_frame: "occupant_head"
+    # Where the robot rests at start-up: 7 values joint_a1..joint_a6 (rad), joint_e1 (m);
+    # not set = q_start of config/robot.yaml (double array, read-only).
+    # initial_position: [0.0, -1.2217, 0.6981, 0.0, 0.5236, 0.0, -5.5]
+    # A trajectory whose first point is not at the current command position:
+    # "approach" = move there first, rest to rest, at approach_limit_fraction of the
+    # velocity and acceleration limits, then play; "reject" = refuse it (string).
+    start_mismatch: "approach"
+    # Fraction of the limits the approach move uses, (0, 1] (double).
+    approach_limit_fraction: 0.3
+    # Relative tolerance of the limit checks at every 12 ms sample, [0, 1) (double).
+    limit_tolerance_rel: 1.0e-6
+    # Largest |first point - current command| that counts as "at the current command",
+    # rad or m, [0, 1) (double).
+    start_position_tolerance: 1.0e-4
+    # Busy-wait this long before each deadline instead of sleeping, us, [0, 5000]:
+    # sleep alone overshoots by ~0.1 ms (double).
+    spin_us: 200.0
+    # SCHED_FIFO priority of the 12 ms thread, 0 = normal scheduling (measured: p99 jitter
+    # 16 ms -> 3 ms with the other core busy on a 2-core machine); needs the right to
+    # use real-time scheduling (root or CAP_SYS_NICE), else a warning (integer, read-only).
+    realtime_priority: 10
+    # Python's GIL switch interval set by the node, us; 0 = leave Python's 5000 us
+    # default. The 12 ms thread waits at most this long for the GIL after waking
+    # (double, read-only).
+    gil_switch_interval_us: 1000.0

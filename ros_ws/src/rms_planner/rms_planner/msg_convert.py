@@ -1,0 +1,386 @@
+"""Conversions between ROS messages and the planner core's types.
+
+Imports the message classes only (no node, no executor); kept out of the core modules so
+those stay importable without ROS. Every error names the message field.
+
+* ``rms_msgs/MotionReference`` <-> :class:`rms_planner.reference.MotionReference`
+* ``rms_msgs/PlannerOptions`` <-> :class:`rms_planner.options.PlannerOptions`, with the
+  node's defaults for the fields whose zero / empty value means "default"
+* sampled (q, qd, qdd) at 12 ms <-> ``trajectory_msgs/JointTrajectory``
+* :class:`rms_planner.result.PlanResult` -> ``rms_msgs/PlanReport``
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Vector3
+from numpy.typing import NDArray
+from rms_msgs.msg import MotionReference as MotionReferenceMsg
+from rms_msgs.msg import PlannerOptions as PlannerOptionsMsg
+from rms_msgs.msg import PlanReport
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from rms_planner import JOINT_NAMES, KUKA_PERIOD_S
+from rms_planner.errors import MotionReferenceError, OptionsError, TrajectoryError
+from rms_planner.options import PlannerOptions
+from rms_planner.reference import MotionReference
+
+if TYPE_CHECKING:
+    from rms_planner.result import PlanResult
+
+_DISCRETISATION_CODES = {
+    PlannerOptionsMsg.DISCRETISATION_FULL: "full",
+    PlannerOptionsMsg.DISCRETISATION_BSPLINE: "bspline",
+}
+_WARM_START_CODES = {
+    PlannerOptionsMsg.WARM_START_ZERO: "zero",
+    PlannerOptionsMsg.WARM_START_ONLINE: "online",
+    PlannerOptionsMsg.WARM_START_SUPPLIED: "supplied",
+}
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    """Return a ``builtin_interfaces/Time`` as ns."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int) -> Time:
+    """Return ns as a ``builtin_interfaces/Time``."""
+    ns = max(int(ns), 0)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def seconds_to_duration(t_s: float) -> Duration:
+    """Return seconds as a ``builtin_interfaces/Duration`` (rounded to ns)."""
+    ns = round(t_s * 1e9)
+    return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _vectors(values: NDArray[np.float64]) -> list[Vector3]:
+    return [Vector3(x=float(x), y=float(y), z=float(z)) for x, y, z in values]
+
+
+def reference_from_msg(msg: MotionReferenceMsg, *, name: str = "reference") -> MotionReference:
+    """Convert a MotionReference message into the core type (validated there).
+
+    Args:
+        msg: the message.
+        name: the manoeuvre's name.
+
+    Raises:
+        MotionReferenceError: naming the field (sample_period_s, specific_force,
+            angular_velocity) and the sample index.
+    """
+    force = np.array([(v.x, v.y, v.z) for v in msg.specific_force], dtype=float).reshape(-1, 3)
+    omega = np.array([(v.x, v.y, v.z) for v in msg.angular_velocity], dtype=float).reshape(-1, 3)
+    try:
+        return MotionReference(
+            specific_force_head=force,
+            angular_velocity_head=omega,
+            dt_s=msg.sample_period_s,
+            frame_id=msg.header.frame_id or "occupant_head",
+            name=name,
+            stamp_ns=stamp_to_ns(msg.header.stamp),
+        )
+    except MotionReferenceError as exc:
+        text = str(exc).replace("specific_force_head", "specific_force")
+        text = text.replace("angular_velocity_head", "angular_velocity")
+        text = text.replace("dt_s:", "sample_period_s:")
+        msg_text = f"reference.{text}"
+        raise MotionReferenceError(msg_text) from None
+
+
+def reference_to_msg(reference: MotionReference) -> MotionReferenceMsg:
+    """Convert a core MotionReference into its message."""
+    msg = MotionReferenceMsg()
+    msg.header.stamp = ns_to_stamp(reference.stamp_ns)
+    msg.header.frame_id = reference.frame_id
+    msg.sample_period_s = float(reference.dt_s)
+    msg.specific_force = _vectors(reference.specific_force_head)
+    msg.angular_velocity = _vectors(reference.angular_velocity_head)
+    return msg
+
+
+# -- options ----------------------------------------------------------------------------
+
+OPTION_PARAMETERS: dict[str, Any] = {
+    "alpha": 0.3,
+    "beta": 0.3,
+    "gamma": 0.8,
+    "tune_alpha_beta": False,
+    "optimise_start": False,
+    "start_configuration": [],
+    "discretisation": "full",
+    "bspline_knots": 21,
+    "bspline_refine": False,
+    "solver": "ipopt",
+    "max_iterations": 500,
+    "max_time_s": 0.0,
+    "tolerance": 1e-6,
+    "warm_start": "zero",
+}
+"""The planner options as node parameters (``options.<name>``), with their types' defaults.
+
+Strings for the enumerations (``discretisation``: full | bspline, ``warm_start``: zero |
+online); ``start_configuration`` empty means the robot's default pose; ``max_time_s`` 0
+means no limit. ``config/planner.yaml`` documents each and sets the project defaults.
+"""
+
+
+def options_from_parameters(values: Mapping[str, Any]) -> PlannerOptions:
+    """Build core options from ``options.*`` parameter values (keys without the prefix).
+
+    Args:
+        values: parameter name (without ``options.``) to value; missing keys take
+            :data:`OPTION_PARAMETERS`' value.
+
+    Raises:
+        OptionsError: naming ``options.<name>`` for a value of the wrong kind.
+    """
+    merged = {**OPTION_PARAMETERS, **values}
+    unknown = sorted(set(values) - set(OPTION_PARAMETERS))
+    if unknown:
+        msg = (
+            f"options.{unknown[0]}: unknown planner option (known: {', '.join(OPTION_PARAMETERS)})"
+        )
+        raise OptionsError(msg)
+    start = merged["start_configuration"]
+    try:
+        start_tuple = tuple(float(v) for v in start) if start is not None and len(start) else None
+    except (TypeError, ValueError):
+        msg = f"options.start_configuration: not a list of numbers: {start!r}"
+        raise OptionsError(msg) from None
+    max_time = float(merged["max_time_s"])
+    if merged["warm_start"] == "supplied":
+        msg = "options.warm_start: 'supplied' needs a trajectory; only a request can supply one"
+        raise OptionsError(msg)
+    try:
+        return PlannerOptions(
+            alpha=float(merged["alpha"]),
+            beta=float(merged["beta"]),
+            gamma=float(merged["gamma"]),
+            tune_alpha_beta=bool(merged["tune_alpha_beta"]),
+            optimise_start=bool(merged["optimise_start"]),
+            start_configuration=start_tuple,
+            discretisation=str(merged["discretisation"]),  # type: ignore[arg-type]
+            bspline_knots=int(merged["bspline_knots"]),
+            bspline_refine=bool(merged["bspline_refine"]),
+            solver=str(merged["solver"]),
+            max_iterations=int(merged["max_iterations"]),
+            max_time_s=max_time if max_time > 0.0 else None,
+            tolerance=float(merged["tolerance"]),
+            warm_start=str(merged["warm_start"]),  # type: ignore[arg-type]
+        )
+    except (TypeError, ValueError) as exc:
+        msg = f"options: a parameter has the wrong type ({exc})"
+        raise OptionsError(msg) from None
+
+
+def options_to_msg(options: PlannerOptions) -> PlannerOptionsMsg:
+    """Convert core options into a PlannerOptions message (every field explicit)."""
+    msg = PlannerOptionsMsg()
+    msg.alpha = float(options.alpha)
+    msg.beta = float(options.beta)
+    msg.gamma = float(options.gamma)
+    msg.tune_alpha_beta = bool(options.tune_alpha_beta)
+    msg.optimise_start = bool(options.optimise_start)
+    msg.start_configuration = (
+        [float(v) for v in options.start_configuration] if options.start_configuration else []
+    )
+    codes = {v: k for k, v in _DISCRETISATION_CODES.items()}
+    if options.discretisation not in codes:
+        msg_text = f"discretisation: unknown {options.discretisation!r}"
+        raise OptionsError(msg_text)
+    msg.discretisation = codes[options.discretisation]
+    msg.bspline_knots = int(options.bspline_knots)
+    msg.bspline_refine = bool(options.bspline_refine)
+    msg.solver = str(options.solver)
+    msg.max_iterations = int(options.max_iterations)
+    msg.max_time_s = float(options.max_time_s or 0.0)
+    msg.tolerance = float(options.tolerance)
+    warm = {v: k for k, v in _WARM_START_CODES.items()}
+    if options.warm_start not in warm:
+        msg_text = f"warm_start: unknown {options.warm_start!r}"
+        raise OptionsError(msg_text)
+    msg.warm_start = warm[options.warm_start]
+    if options.warm_start == "supplied" and options.warm_start_trajectory is not None:
+        q, qd, qdd = options.warm_start_trajectory
+        msg.warm_start_trajectory = trajectory_to_msg(q, qd, qdd, KUKA_PERIOD_S)
+    return msg
+
+
+def options_from_msg(msg: PlannerOptionsMsg, defaults: PlannerOptions) -> PlannerOptions:
+    """Convert a PlannerOptions message into core options (not yet validated).
+
+    Fields whose zero / empty value means "default" by the interface (bspline_knots,
+    solver, max_iterations, tolerance) take ``defaults``'; ``max_time_s`` 0 means no
+    limit; an empty ``start_configuration`` means the robot's default pose.
+
+    Args:
+        msg: the request's options.
+        defaults: the node's defaults (from its ``options.*`` parameters).
+
+    Raises:
+        OptionsError: naming ``options.<field>`` for an unknown enumeration value or a
+            malformed warm-start trajectory.
+    """
+    if msg.discretisation not in _DISCRETISATION_CODES:
+        text = f"options.discretisation: unknown value {msg.discretisation} (0 = full, 1 = bspline)"
+        raise OptionsError(text)
+    if msg.warm_start not in _WARM_START_CODES:
+        text = (
+            f"options.warm_start: unknown value {msg.warm_start} "
+            "(0 = zero, 1 = online, 2 = supplied)"
+        )
+        raise OptionsError(text)
+    warm_start = _WARM_START_CODES[msg.warm_start]
+    warm_trajectory = None
+    if warm_start == "supplied":
+        try:
+            q, qd, qdd = trajectory_from_msg(msg.warm_start_trajectory)
+        except TrajectoryError as exc:
+            text = f"options.warm_start_trajectory: {exc}"
+            raise OptionsError(text) from None
+        warm_trajectory = (q, qd, qdd)
+    start = [float(v) for v in msg.start_configuration]
+    return dataclasses.replace(
+        defaults,
+        alpha=float(msg.alpha),
+        beta=float(msg.beta),
+        gamma=float(msg.gamma),
+        tune_alpha_beta=bool(msg.tune_alpha_beta),
+        optimise_start=bool(msg.optimise_start),
+        start_configuration=tuple(start) if start else None,
+        discretisation=_DISCRETISATION_CODES[msg.discretisation],  # type: ignore[arg-type]
+        bspline_knots=int(msg.bspline_knots) or defaults.bspline_knots,
+        bspline_refine=bool(msg.bspline_refine),
+        solver=msg.solver or defaults.solver,
+        max_iterations=int(msg.max_iterations) or defaults.max_iterations,
+        max_time_s=float(msg.max_time_s) if msg.max_time_s > 0.0 else None,
+        tolerance=float(msg.tolerance) or defaults.tolerance,
+        warm_start=warm_start,  # type: ignore[arg-type]
+        warm_start_trajectory=warm_trajectory,
+    )
+
+
+# -- trajectories -----------------------------------------------------------------------
+
+
+def trajectory_to_msg(
+    q: NDArray[np.float64],
+    qd: NDArray[np.float64],
+    qdd: NDArray[np.float64],
+    dt_s: float,
+    *,
+    stamp_ns: int = 0,
+) -> JointTrajectory:
+    """Build a JointTrajectory: one point per sample, ``time_from_start = i * dt_s``.
+
+    Args:
+        q: (N, 7) positions in JOINT_NAMES order, rad / m.
+        qd: (N, 7) velocities.
+        qdd: (N, 7) accelerations.
+        dt_s: sample period, s.
+        stamp_ns: header stamp (the reference's), ns.
+    """
+    msg = JointTrajectory()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.joint_names = list(JOINT_NAMES)
+    for i in range(np.asarray(q).shape[0]):
+        point = JointTrajectoryPoint()
+        point.positions = [float(v) for v in q[i]]
+        point.velocities = [float(v) for v in qd[i]]
+        point.accelerations = [float(v) for v in qdd[i]]
+        point.time_from_start = seconds_to_duration(i * dt_s)
+        msg.points.append(point)
+    return msg
+
+
+def trajectory_from_msg(
+    msg: JointTrajectory, *, dt_s: float = KUKA_PERIOD_S
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Read (q, qd, qdd) in JOINT_NAMES order from a sampled JointTrajectory.
+
+    Args:
+        msg: a trajectory with all 7 joints, positions, velocities and accelerations at
+            every point, ``time_from_start = i * dt_s``.
+        dt_s: the expected sample period, s.
+
+    Raises:
+        TrajectoryError: naming the field and point index.
+    """
+    names = list(msg.joint_names)
+    missing = [n for n in JOINT_NAMES if n not in names]
+    if missing or len(names) != len(JOINT_NAMES):
+        text = f"joint_names: need exactly {', '.join(JOINT_NAMES)}, got {names}"
+        raise TrajectoryError(text)
+    order = [names.index(n) for n in JOINT_NAMES]
+    arrays: dict[str, list[list[float]]] = {"positions": [], "velocities": [], "accelerations": []}
+    for i, point in enumerate(msg.points):
+        t = point.time_from_start.sec + point.time_from_start.nanosec * 1e-9
+        if not math.isclose(t, i * dt_s, abs_tol=1e-6):
+            text = f"points[{i}].time_from_start: {t} s, expected {i * dt_s:.3f} s (12 ms samples)"
+            raise TrajectoryError(text)
+        for field, values in arrays.items():
+            row = list(getattr(point, field))
+            if len(row) != len(names):
+                text = f"points[{i}].{field}: {len(row)} values for {len(names)} joints"
+                raise TrajectoryError(text)
+            values.append([row[j] for j in order])
+    if len(msg.points) < 2:
+        text = f"points: need at least 2 points, got {len(msg.points)}"
+        raise TrajectoryError(text)
+    return (
+        np.array(arrays["positions"], dtype=float),
+        np.array(arrays["velocities"], dtype=float),
+        np.array(arrays["accelerations"], dtype=float),
+    )
+
+
+# -- report -----------------------------------------------------------------------------
+
+
+def _floats(values: Any) -> list[float]:
+    return [float(v) for v in np.asarray(values, dtype=float).reshape(-1)]
+
+
+def report_to_msg(result: PlanResult, *, frame_id: str = "occupant_head") -> PlanReport:
+    """Build the PlanReport of a planning result (header stamp left to the caller).
+
+    Args:
+        result: the planner's result.
+        frame_id: the head frame name.
+    """
+    msg = PlanReport()
+    msg.header.frame_id = frame_id
+    msg.success = bool(result.success)
+    msg.status = str(result.status)
+    msg.iterations = max(int(result.iterations), 0)
+    msg.solve_time_s = float(result.solve_time_s)
+    msg.setup_time_s = float(result.setup_time_s)
+    terms = result.terms
+    msg.cost = float(result.cost)
+    msg.cost_a_abs = float(terms.get("a_abs", 0.0))
+    msg.cost_a_dir = float(terms.get("a_dir", 0.0))
+    msg.cost_w_abs = float(terms.get("w_abs", 0.0))
+    msg.cost_w_dir = float(terms.get("w_dir", 0.0))
+    msg.cost_tuning = float(terms.get("tuning", 0.0))
+    msg.standstill_cost = float(result.standstill_cost)
+    msg.alpha = float(result.alpha)
+    msg.beta = float(result.beta)
+    msg.joint_names = list(JOINT_NAMES)
+    msg.start_configuration = _floats(result.q0)
+    verification = result.verification
+    msg.peak_position_use = _floats(verification.position_use)
+    msg.peak_velocity_use = _floats(verification.velocity_use)
+    msg.peak_acceleration_use = _floats(verification.acceleration_use)
+    msg.violations = max(int(result.violations), 0)
+    msg.rms_specific_force = _floats(result.rms_specific_force)[:3]
+    msg.rms_angular_velocity = _floats(result.rms_angular_velocity)[:3]
+    return msg

@@ -1,0 +1,444 @@
+"""Playback node: streams a planned trajectory as 12 ms joint commands (a controller stand-in).
+
+Subscribes to the planned ``trajectory_msgs/JointTrajectory`` (latched), validates it
+before moving anything (:mod:`rms_playback.trajectory_check`), then publishes one
+``sensor_msgs/JointState`` command per 12 ms on absolute steady-clock deadlines, the
+occupant's perceived motion for each command as ``sensor_msgs/Imu`` and, at the end, the
+timing statistics (``rms_msgs/PlaybackStats``). A new trajectory or a call of the
+``/playback/stop`` Trigger service ends the running playback safely: every axis
+decelerates to rest within its limits, the command never jumps.
+
+If the first point is not at the current command position, the node moves there first
+(rest-to-rest, at ``approach_limit_fraction`` of the limits), or rejects the trajectory
+when ``start_mismatch`` is ``"reject"``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rms_msgs.msg import PlaybackStats
+from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from rms_playback import topics
+from rms_playback.errors import PlaybackError, RobotDescriptionError, TrajectoryValidationError
+from rms_playback.robot_model import (
+    DEFAULT_JOINT_NAMES,
+    HEAD_FRAME,
+    PERIOD_S,
+    PerceivedMotionModel,
+    default_limits_path,
+    default_urdf_path,
+    find_project_root,
+    load_joint_limits,
+    read_text,
+)
+from rms_playback.sampler import approach_move
+from rms_playback.session import Command, PlaybackSession
+from rms_playback.timing import PeriodicLoop, TimingStats
+from rms_playback.trajectory_check import (
+    START_POSITION_TOL,
+    RawPoint,
+    check_start_position,
+    validate_trajectory,
+)
+
+START_MISMATCH_POLICIES = ("approach", "reject")
+
+
+def trajectory_to_points(msg: JointTrajectory) -> tuple[list[str], list[RawPoint]]:
+    """Convert a JointTrajectory message into validation input (no checks here)."""
+    points = [
+        RawPoint(
+            time_from_start_s=p.time_from_start.sec + p.time_from_start.nanosec * 1e-9,
+            positions=list(p.positions),
+            velocities=list(p.velocities),
+            accelerations=list(p.accelerations),
+        )
+        for p in msg.points
+    ]
+    return list(msg.joint_names), points
+
+
+def default_initial_position() -> np.ndarray:
+    """Return ``q_start`` of ``config/robot.yaml`` (where the robot rests at start-up).
+
+    Raises:
+        RobotDescriptionError: if the file or the entry is missing or malformed.
+    """
+    path = find_project_root() / "config" / "robot.yaml"
+    try:
+        data = yaml.safe_load(read_text(path, "robot config"))
+        q = np.array(data["q_start"], dtype=float)
+    except (yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        msg = f"{path}: q_start missing or not a list of numbers ({exc})"
+        raise RobotDescriptionError(msg) from None
+    if q.shape != (len(DEFAULT_JOINT_NAMES),):
+        msg = f"{path}: q_start has {q.size} values, expected {len(DEFAULT_JOINT_NAMES)}"
+        raise RobotDescriptionError(msg)
+    return q
+
+
+class PlaybackNode(Node):
+    """The playback node (see the module docstring).
+
+    Args:
+        name: node name.
+        **kwargs: passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``).
+
+    Raises:
+        RobotDescriptionError: if the URDF, limits or initial position cannot be loaded.
+    """
+
+    def __init__(self, name: str = "playback", **kwargs: object) -> None:
+        super().__init__(name, **kwargs)
+        read_only = ParameterDescriptor(read_only=True)
+        self.declare_parameter("period_s", PERIOD_S, read_only)
+        self.declare_parameter("robot_description", "", read_only)
+        self.declare_parameter("urdf_path", "", read_only)
+        self.declare_parameter("limits_path", "", read_only)
+        self.declare_parameter("head_frame", HEAD_FRAME, read_only)
+        self.declare_parameter("initial_position", Parameter.Type.DOUBLE_ARRAY, read_only)
+        self.declare_parameter("start_mismatch", "approach")
+        self.declare_parameter("approach_limit_fraction", 0.3)
+        self.declare_parameter("limit_tolerance_rel", 1e-6)
+        self.declare_parameter("start_position_tolerance", START_POSITION_TOL)
+        self.declare_parameter("spin_us", 200.0)
+        self.declare_parameter("realtime_priority", 0, read_only)
+        self.declare_parameter("gil_switch_interval_us", 1000.0, read_only)
+        problem = self._check_parameters(
+            self.get_parameters(
+                [
+                    "period_s",
+                    "start_mismatch",
+                    "approach_limit_fraction",
+                    "limit_tolerance_rel",
+                    "start_position_tolerance",
+                    "spin_us",
+                    "realtime_priority",
+                    "gil_switch_interval_us",
+                ]
+            )
+        )
+        if problem:
+            msg = f"parameter {problem}"
+            raise PlaybackError(msg)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self.period_s = float(self.get_parameter("period_s").value)
+        urdf_text = str(self.get_parameter("robot_description").value)
+        if not urdf_text:
+            urdf_path = str(self.get_parameter("urdf_path").value) or str(default_urdf_path())
+            urdf_text = read_text(urdf_path, "URDF")
+        limits_path = str(self.get_parameter("limits_path").value) or str(default_limits_path())
+        self.limits = load_joint_limits(urdf_text, Path(limits_path), DEFAULT_JOINT_NAMES)
+        self.model = PerceivedMotionModel(
+            urdf_text, DEFAULT_JOINT_NAMES, str(self.get_parameter("head_frame").value)
+        )
+        initial = self.get_parameter_or("initial_position").value
+        if initial is None or len(initial) == 0:
+            self.current_position = default_initial_position()
+        else:
+            self.current_position = np.array(initial, dtype=float)
+            if self.current_position.shape != (len(DEFAULT_JOINT_NAMES),):
+                msg = (
+                    f"parameter initial_position: {self.current_position.size} values, "
+                    f"expected {len(DEFAULT_JOINT_NAMES)} ({', '.join(DEFAULT_JOINT_NAMES)})"
+                )
+                raise PlaybackError(msg)
+
+        self._command_pub = self.create_publisher(
+            JointState, topics.JOINT_COMMANDS.name, topics.qos_for(topics.JOINT_COMMANDS)
+        )
+        self._imu_pub = self.create_publisher(
+            Imu, topics.PERCEIVED_MOTION.name, topics.qos_for(topics.PERCEIVED_MOTION)
+        )
+        self._stats_pub = self.create_publisher(
+            PlaybackStats, topics.PLAYBACK_STATS.name, topics.qos_for(topics.PLAYBACK_STATS)
+        )
+        self.create_subscription(
+            JointTrajectory,
+            topics.TRAJECTORY.name,
+            self._on_trajectory,
+            topics.qos_for(topics.TRAJECTORY),
+        )
+        self.create_service(Trigger, topics.STOP_SERVICE, self._on_stop)
+
+        interval_us = float(self.get_parameter("gil_switch_interval_us").value)
+        if interval_us > 0.0:
+            # The 12 ms thread waits for the GIL at most this long after it wakes (the
+            # default of 5 ms would make ticks late whenever another thread computes).
+            sys.setswitchinterval(interval_us * 1e-6)
+        self._lock = threading.Condition()
+        self._pending: JointTrajectory | None = None
+        self._session: PlaybackSession | None = None
+        self._shutdown = False
+        self.runs = 0
+        self.last_stats: PlaybackStats | None = None
+        self._worker = threading.Thread(target=self._work, name="playback", daemon=True)
+        self._worker.start()
+
+    # -- parameters -------------------------------------------------------------------
+    def _check_parameters(self, params: object) -> str | None:
+        """Return what is wrong with any of the parameters, or None."""
+        for param in params:  # type: ignore[attr-defined]
+            name, value = param.name, param.value
+            if name == "period_s" and not (isinstance(value, float) and 0.0 < value <= 1.0):
+                return f"period_s: must be in (0, 1] s, got {value!r}"
+            if name == "start_mismatch" and value not in START_MISMATCH_POLICIES:
+                return (
+                    f"start_mismatch: must be one of {', '.join(START_MISMATCH_POLICIES)}, "
+                    f"got {value!r}"
+                )
+            if name == "approach_limit_fraction" and not (
+                isinstance(value, float) and 0.0 < value <= 1.0
+            ):
+                return f"approach_limit_fraction: must be in (0, 1], got {value!r}"
+            if name in ("limit_tolerance_rel", "start_position_tolerance") and not (
+                isinstance(value, float) and 0.0 <= value < 1.0
+            ):
+                return f"{name}: must be in [0, 1), got {value!r}"
+            if name == "spin_us" and not (isinstance(value, float) and 0.0 <= value <= 5000.0):
+                return f"spin_us: must be in [0, 5000] us, got {value!r}"
+            if name == "realtime_priority" and not (isinstance(value, int) and 0 <= value <= 99):
+                return f"realtime_priority: must be an integer in [0, 99] (0 = off), got {value!r}"
+            if name == "gil_switch_interval_us" and not (
+                isinstance(value, float) and 0.0 <= value <= 100000.0
+            ):
+                return f"gil_switch_interval_us: must be in [0, 100000] us, got {value!r}"
+        return None
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        problem = self._check_parameters(params)
+        return SetParametersResult(successful=problem is None, reason=problem or "")
+
+    # -- callbacks --------------------------------------------------------------------
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        with self._lock:
+            self._pending = msg
+            if self._session is not None:
+                self._session.request_stop("preempted")
+            self._lock.notify_all()
+
+    def _on_stop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        del request
+        with self._lock:
+            session = self._session
+            if session is None:
+                response.success = False
+                response.message = "nothing is playing"
+                return response
+            session.request_stop("stopped")
+        response.success = True
+        response.message = "stopping: decelerating every axis to rest within its limits"
+        return response
+
+    # -- the worker -------------------------------------------------------------------
+    def _work(self) -> None:
+        priority = int(self.get_parameter("realtime_priority").value)
+        if priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            except (AttributeError, OSError) as exc:
+                self.get_logger().warning(
+                    f"realtime_priority {priority}: cannot switch the playback thread to "
+                    f"SCHED_FIFO ({exc}); playing with normal priority"
+                )
+        while True:
+            with self._lock:
+                while self._pending is None and not self._shutdown:
+                    self._lock.wait()
+                if self._shutdown:
+                    return
+                msg, self._pending = self._pending, None
+            try:
+                self._play(msg)
+            except Exception as exc:
+                self.get_logger().error(f"playback failed: {exc!r}")
+                self._publish_stats(TimingStats(0, 0.0, 0.0, 0.0, 0), False, f"error: {exc}")
+
+    def _play(self, msg: JointTrajectory) -> None:
+        names, points = trajectory_to_points(msg)
+        try:
+            valid = validate_trajectory(
+                names,
+                points,
+                self.limits,
+                period_s=self.period_s,
+                tolerance_rel=float(self.get_parameter("limit_tolerance_rel").value),
+            )
+            lead_in = None
+            try:
+                check_start_position(
+                    valid,
+                    self.current_position,
+                    tolerance=float(self.get_parameter("start_position_tolerance").value),
+                )
+            except TrajectoryValidationError:
+                if self.get_parameter("start_mismatch").value == "reject":
+                    raise
+                lead_in = approach_move(
+                    self.current_position,
+                    valid.positions[0],
+                    self.limits,
+                    period_s=self.period_s,
+                    limit_fraction=float(self.get_parameter("approach_limit_fraction").value),
+                )
+        except TrajectoryValidationError as exc:
+            self.get_logger().error(f"trajectory rejected: {exc}")
+            self._publish_stats(TimingStats(0, 0.0, 0.0, 0.0, 0), False, f"rejected: {exc}")
+            return
+        session = PlaybackSession(
+            valid.samples,
+            valid.sample_times_s,
+            self.limits,
+            period_s=self.period_s,
+            lead_in=lead_in,
+        )
+        if lead_in is not None:
+            self.get_logger().info(
+                f"moving to the first point first: {len(lead_in)} ticks "
+                f"({len(lead_in) * self.period_s:.2f} s)"
+            )
+        with self._lock:
+            if self._pending is not None or self._shutdown:
+                session.request_stop("shutdown" if self._shutdown else "preempted")
+            self._session = session
+        self.get_logger().info(
+            f"playing {len(valid.samples)} samples ({valid.time_s[-1]:.2f} s) at "
+            f"{self.period_s * 1e3:.0f} ms"
+        )
+        loop = PeriodicLoop(self.period_s, spin_s=float(self.get_parameter("spin_us").value) * 1e-6)
+
+        def step(_k: int) -> bool | None:
+            command = session.next_command()
+            if command is None:
+                return None
+            self._publish_command(command)
+            return session.has_more()
+
+        stats = loop.run(step)
+        with self._lock:
+            self._session = None
+        reason = session.stop_reason or "completed"
+        self._publish_stats(stats, session.completed, reason)
+        self.get_logger().info(
+            f"playback {reason}: {stats.ticks} ticks, mean period {stats.period_mean_ms:.3f} ms, "
+            f"jitter p99 {stats.jitter_p99_ms:.3f} ms, max {stats.jitter_max_ms:.3f} ms, "
+            f"{stats.missed_deadlines} missed"
+        )
+
+    def _publish_command(self, command: Command) -> None:
+        stamp = self.get_clock().now().to_msg()
+        joint_state = JointState()
+        joint_state.header.stamp = stamp
+        joint_state.name = list(DEFAULT_JOINT_NAMES)
+        joint_state.position = command.positions.tolist()
+        joint_state.velocity = command.velocities.tolist()
+        self._command_pub.publish(joint_state)
+        self.current_position = command.positions
+        force, omega, quat = self.model.perceived(
+            command.positions, command.velocities, command.accelerations
+        )
+        imu = Imu()
+        imu.header.stamp = stamp
+        imu.header.frame_id = self.model_frame
+        imu.orientation.x, imu.orientation.y, imu.orientation.z, imu.orientation.w = (
+            float(v) for v in quat
+        )
+        imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = (
+            float(v) for v in omega
+        )
+        imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = (
+            float(v) for v in force
+        )
+        self._imu_pub.publish(imu)
+
+    @property
+    def model_frame(self) -> str:
+        """The head frame the perceived motion is expressed in."""
+        return str(self.get_parameter("head_frame").value)
+
+    def _publish_stats(self, stats: TimingStats, completed: bool, reason: str) -> None:
+        msg = PlaybackStats()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.ticks = stats.ticks
+        msg.period_mean_ms = stats.period_mean_ms
+        msg.jitter_p99_ms = stats.jitter_p99_ms
+        msg.jitter_max_ms = stats.jitter_max_ms
+        msg.missed_deadlines = stats.missed_deadlines
+        msg.completed = completed
+        msg.reason = reason
+        self._stats_pub.publish(msg)
+        with self._lock:
+            self.last_stats = msg
+            self.runs += 1
+            self._lock.notify_all()
+
+    def is_playing(self) -> bool:
+        """True while a session runs or a trajectory waits."""
+        with self._lock:
+            return self._session is not None or self._pending is not None
+
+    def wait_for_runs(self, count: int, timeout_s: float) -> bool:
+        """Block until ``count`` playbacks (including rejections) have ended.
+
+        Args:
+            count: the number of ended runs to wait for.
+            timeout_s: give up after this long, s.
+
+        Returns:
+            True if reached.
+        """
+        with self._lock:
+            return self._lock.wait_for(lambda: self.runs >= count, timeout=timeout_s)
+
+    def destroy_node(self) -> None:
+        """Stop a running playback safely (ramp to rest), end the worker, destroy the node."""
+        with self._lock:
+            self._shutdown = True
+            self._pending = None
+            if self._session is not None:
+                self._session.request_stop("shutdown")
+            self._lock.notify_all()
+        self._worker.join(timeout=10.0)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the playback node until Ctrl-C / SIGTERM (``ros2 run rms_playback playback_node``)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlaybackNode()
+        # Single-threaded on purpose: the 12 ms loop has its own thread, and a
+        # multi-threaded executor in the same process delays it (GIL; see bench_timing).
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (PlaybackError, RobotDescriptionError) as exc:
+        print(f"playback_node: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,289 @@
+"""Export a pipeline recording to a Rerun ``.rrd`` file (and optionally open the viewer).
+
+What is logged, on one timeline ``playback`` (s since the first command; without
+playback, the trajectory's own time):
+
+* ``/`` the URDF (static, Rerun's URDF loader) and, per joint, the transform of the
+  commanded (else planned) joint value over time (``transforms/<joint>``) so the robot
+  moves in 3D;
+* ``motion/specific_force/<x|y|z>/{reference,perceived}`` and
+  ``motion/angular_velocity/<x|y|z>/{reference,reference_highpass,perceived}``: the
+  reference (angular velocity as recorded, and high-pass filtered at 0.4 Hz as the cost
+  sees it) against the perceived motion in the head frame (from the playback's
+  ``/perceived_motion``, else computed from the planned trajectory);
+* ``joints/<joint>/{position,velocity,acceleration}/{value,min,max}``: commanded positions
+  and velocities (planned accelerations) against the limits;
+* ``cost/terms`` (bar chart: a_abs, a_dir, w_abs, w_dir, tuning) and ``cost/summary``
+  (text: the plan report and playback timing).
+
+``rerun <file>.rrd`` opens the file. Usage: ``python -m rms_playback.rerun_export BAG
+[-o OUT.rrd] [--spawn]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rms_playback.bag_data import RecordingData, find_trajectory_start, read_recording
+from rms_playback.errors import ExportError, PlaybackError
+from rms_playback.robot_model import (
+    PerceivedMotionModel,
+    default_limits_path,
+    load_joint_limits,
+)
+
+TIMELINE = "playback"
+AXES = ("x", "y", "z")
+HIGHPASS_HZ = 0.4
+"""Corner frequency of the angular-velocity high-pass the cost compares against (thesis 3.1.1)."""
+COST_TERMS = ("cost_a_abs", "cost_a_dir", "cost_w_abs", "cost_w_dir", "cost_tuning")
+
+
+def _scalars(rec, entity: str, t_s: NDArray[np.float64], values: NDArray[np.float64]) -> None:
+    import rerun as rr  # noqa: PLC0415
+
+    if t_s.size == 0:
+        return
+    rec.send_columns(
+        entity,
+        indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(t_s, dtype=float))],
+        columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)),
+    )
+
+
+def highpass(
+    values: NDArray[np.float64], dt_s: float, corner_hz: float = HIGHPASS_HZ
+) -> NDArray[np.float64] | None:
+    """Zero-phase 2nd-order Butterworth high-pass per column (the planner's 0.4 Hz filter).
+
+    Returns None when the signal is too short to filter.
+    """
+    from scipy.signal import butter, sosfiltfilt  # noqa: PLC0415
+
+    if values.shape[0] < 16:
+        return None
+    sos = butter(2, corner_hz, btype="highpass", fs=1.0 / dt_s, output="sos")
+    return sosfiltfilt(sos, values, axis=0)
+
+
+def _summary_markdown(data: RecordingData) -> str:
+    lines = ["# Plan", ""]
+    if data.report:
+        r = data.report
+        lines += [
+            f"- success: {r.get('success')}, status: {r.get('status')}",
+            f"- cost: {r.get('cost', 0.0):.6g} (standstill {r.get('standstill_cost', 0.0):.6g})",
+            *(f"  - {k[5:]}: {r.get(k, 0.0):.6g}" for k in COST_TERMS),
+            f"- alpha {r.get('alpha', 0.0):.4f}, beta {r.get('beta', 0.0):.4f}",
+            f"- solve time {r.get('solve_time_s', 0.0):.2f} s, {r.get('iterations', 0)} iterations",
+            f"- violations: {r.get('violations', 0)}",
+        ]
+    else:
+        lines.append("(no plan report in the recording)")
+    if data.stats:
+        s = data.stats
+        lines += [
+            "",
+            "# Playback",
+            "",
+            f"- {s.get('ticks')} ticks, mean period {s.get('period_mean_ms', 0.0):.3f} ms",
+            f"- jitter p99 {s.get('jitter_p99_ms', 0.0):.3f} ms, "
+            f"max {s.get('jitter_max_ms', 0.0):.3f} ms",
+            f"- missed deadlines {s.get('missed_deadlines')}, ended: {s.get('reason')}",
+        ]
+    return "\n".join(lines)
+
+
+def export_rerun(
+    bag_path: str | Path,
+    rrd_path: str | Path,
+    *,
+    limits_path: str | Path | None = None,
+    spawn: bool = False,
+    application_id: str = "rms_planner",
+) -> Path:
+    """Write the ``.rrd`` of a recording (see the module docstring).
+
+    Args:
+        bag_path: the recording (rosbag2 folder).
+        rrd_path: the ``.rrd`` file to write (must not exist).
+        limits_path: ``config/limits.yaml`` (default: the project's).
+        spawn: also open the Rerun viewer on the written file (detached).
+        application_id: Rerun application id.
+
+    Returns:
+        The ``.rrd`` path.
+
+    Raises:
+        ExportError: if the recording lacks the robot description or a trajectory, or the
+            file exists.
+    """
+    import rerun as rr  # noqa: PLC0415
+    from rerun.urdf import UrdfTree  # noqa: PLC0415
+
+    rrd = Path(rrd_path)
+    if rrd.exists():
+        msg = f"{rrd} exists already; not overwriting"
+        raise ExportError(msg)
+    data = read_recording(bag_path)
+    if not data.urdf:
+        msg = f"{bag_path}: no /robot_description in the recording"
+        raise ExportError(msg)
+    if data.traj_q.size == 0:
+        msg = f"{bag_path}: no planned trajectory in the recording"
+        raise ExportError(msg)
+    names = tuple(data.joint_names)
+    try:
+        limits = load_joint_limits(data.urdf, limits_path or default_limits_path(), names)
+    except PlaybackError as exc:
+        raise ExportError(str(exc)) from None
+
+    # Timeline: commands if there was a playback, else the trajectory's time.
+    played = data.cmd_q.size > 0
+    if played:
+        start = find_trajectory_start(data.cmd_q, data.traj_q)
+        offset_s = float(data.cmd_t[start])
+        motion_t, motion_q = data.cmd_t, data.cmd_q
+    else:
+        offset_s = 0.0
+        motion_t, motion_q = data.traj_t, data.traj_q
+    traj_t = data.traj_t + offset_s
+
+    rec = rr.RecordingStream(application_id)
+    rrd.parent.mkdir(parents=True, exist_ok=True)
+    rec.save(rrd)
+    with tempfile.TemporaryDirectory() as tmp:
+        urdf_file = Path(tmp) / "robot.urdf"
+        urdf_file.write_text(data.urdf, encoding="utf-8")
+        rec.log_file_from_path(urdf_file, static=True)
+        rec.flush()
+        tree = UrdfTree.from_file_path(urdf_file)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # clamping warnings at limits
+            for j, name in enumerate(names):
+                joint = tree.get_joint_by_name(name)
+                if joint is None:
+                    continue
+                columns = joint.compute_transform_columns(motion_q[:, j].tolist(), clamp=False)
+                rec.send_columns(
+                    f"transforms/{name}",
+                    indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(motion_t, dtype=float))],
+                    columns=columns,
+                )
+
+    ref_t = offset_s + np.arange(data.reference_force.shape[0]) * data.reference_period_s
+    if data.imu_force.size:
+        perc_t, perc_f, perc_w = data.imu_t, data.imu_force, data.imu_omega
+    else:
+        model = PerceivedMotionModel(data.urdf, names)
+        rows = [
+            model.perceived(q, qd, qdd)
+            for q, qd, qdd in zip(data.traj_q, data.traj_qd, data.traj_qdd, strict=True)
+        ]
+        perc_t = traj_t
+        perc_f = np.array([r[0] for r in rows])
+        perc_w = np.array([r[1] for r in rows])
+    omega_filtered = highpass(data.reference_omega, data.reference_period_s)
+    for a, axis in enumerate(AXES):
+        _scalars(rec, f"motion/specific_force/{axis}/reference", ref_t, data.reference_force[:, a])
+        _scalars(rec, f"motion/specific_force/{axis}/perceived", perc_t, perc_f[:, a])
+        _scalars(
+            rec, f"motion/angular_velocity/{axis}/reference", ref_t, data.reference_omega[:, a]
+        )
+        if omega_filtered is not None:
+            _scalars(
+                rec,
+                f"motion/angular_velocity/{axis}/reference_highpass",
+                ref_t,
+                omega_filtered[:, a],
+            )
+        _scalars(rec, f"motion/angular_velocity/{axis}/perceived", perc_t, perc_w[:, a])
+
+    span = np.array([0.0, float(max(motion_t[-1], traj_t[-1]))])
+    velocity_t, velocity = (data.cmd_t, data.cmd_qd) if played else (traj_t, data.traj_qd)
+    for j, name in enumerate(names):
+        base = f"joints/{name}"
+        _scalars(rec, f"{base}/position/value", motion_t, motion_q[:, j])
+        _scalars(rec, f"{base}/position/min", span, np.full(2, limits.q_min[j]))
+        _scalars(rec, f"{base}/position/max", span, np.full(2, limits.q_max[j]))
+        _scalars(rec, f"{base}/velocity/value", velocity_t, velocity[:, j])
+        _scalars(rec, f"{base}/velocity/min", span, np.full(2, -limits.q_dot_max[j]))
+        _scalars(rec, f"{base}/velocity/max", span, np.full(2, limits.q_dot_max[j]))
+        _scalars(rec, f"{base}/acceleration/value", traj_t, data.traj_qdd[:, j])
+        _scalars(rec, f"{base}/acceleration/min", span, np.full(2, -limits.q_ddot_max[j]))
+        _scalars(rec, f"{base}/acceleration/max", span, np.full(2, limits.q_ddot_max[j]))
+
+    if data.report:
+        values = [float(data.report.get(k, 0.0)) for k in COST_TERMS]
+        rec.log("cost/terms", rr.BarChart(values), static=True)
+        for k, v in zip(COST_TERMS, values, strict=True):
+            rec.log(f"cost/{k[5:]}", rr.Scalars(v), static=True)
+    rec.log(
+        "cost/summary",
+        rr.TextDocument(_summary_markdown(data), media_type=rr.MediaType.MARKDOWN),
+        static=True,
+    )
+    rec.flush()
+    rec.disconnect()
+    if not rrd.exists():
+        msg = f"{rrd}: Rerun did not write the file"
+        raise ExportError(msg)
+    if spawn:
+        spawn_viewer(rrd)
+    return rrd
+
+
+def spawn_viewer(rrd: Path) -> subprocess.Popen | None:
+    """Open the Rerun viewer on a ``.rrd`` file in the background (detached).
+
+    Returns:
+        The viewer process, or None (with a message on stderr) if it cannot be started.
+    """
+    exe = Path(sys.executable).with_name("rerun")
+    command = str(exe) if exe.exists() else shutil.which("rerun")
+    if command is None:
+        print("rerun_export: no 'rerun' executable found; open the file yourself", file=sys.stderr)
+        return None
+    try:
+        return subprocess.Popen(  # noqa: S603 (our own viewer executable, no shell)
+            [command, str(rrd)],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        print(f"rerun_export: cannot start the viewer ({exc})", file=sys.stderr)
+        return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: export a recording to ``.rrd``."""
+    parser = argparse.ArgumentParser(prog="rerun_export", description=__doc__.split("\n\n")[0])
+    parser.add_argument("bag", type=Path, help="the recording (rosbag2 folder)")
+    parser.add_argument(
+        "-o", "--output", type=Path, help="the .rrd file (default: next to the bag)"
+    )
+    parser.add_argument("--limits", type=Path, help="config/limits.yaml (default: the project's)")
+    parser.add_argument("--spawn", action="store_true", help="also open the viewer")
+    args = parser.parse_args(argv)
+    out = args.output or args.bag.with_suffix(".rrd")
+    try:
+        export_rerun(args.bag, out, limits_path=args.limits, spawn=args.spawn)
+    except PlaybackError as exc:
+        print(f"rerun_export: {exc}", file=sys.stderr)
+        return 1
+    print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,119 @@
+"""Topic names, types and QoS of the rms pipeline: one table shared by every node.
+
+"Latched" topics (reliable, transient-local, depth 1) carry one message a late subscriber
+still gets: the robot description, the reference, the planned trajectory, the plan report
+and the playback statistics. Stream topics are reliable and volatile with a deep queue so
+a recorder loses nothing.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """One topic of the pipeline.
+
+    Attributes:
+        name: the topic name.
+        msgtype: ROS type name, ``pkg/msg/Type``.
+        latched: reliable + transient-local depth 1 if True, else reliable volatile stream.
+    """
+
+    name: str
+    msgtype: str
+    latched: bool
+
+
+ROBOT_DESCRIPTION = TopicSpec("/robot_description", "std_msgs/msg/String", latched=True)
+REFERENCE = TopicSpec("/planner/reference", "rms_msgs/msg/MotionReference", latched=True)
+TRAJECTORY = TopicSpec("/planner/trajectory", "trajectory_msgs/msg/JointTrajectory", latched=True)
+PLAN_REPORT = TopicSpec("/planner/report", "rms_msgs/msg/PlanReport", latched=True)
+PROGRESS = TopicSpec("/planner/progress", "rms_msgs/msg/PlannerProgress", latched=False)
+JOINT_COMMANDS = TopicSpec("/joint_commands", "sensor_msgs/msg/JointState", latched=False)
+PERCEIVED_MOTION = TopicSpec("/perceived_motion", "sensor_msgs/msg/Imu", latched=False)
+PLAYBACK_STATS = TopicSpec("/playback/stats", "rms_msgs/msg/PlaybackStats", latched=True)
+
+PLAN_SERVICE = "/plan_trajectory"
+"""rms_msgs/srv/PlanTrajectory, served by the planner node."""
+
+STOP_SERVICE = "/playback/stop"
+"""std_srvs/srv/Trigger, served by the playback node: stop safely (decelerate to rest)."""
+
+RECORDED_TOPICS: tuple[TopicSpec, ...] = (
+    ROBOT_DESCRIPTION,
+    REFERENCE,
+    TRAJECTORY,
+    PLAN_REPORT,
+    PROGRESS,
+    JOINT_COMMANDS,
+    PERCEIVED_MOTION,
+    PLAYBACK_STATS,
+)
+"""What the recorder records by default."""
+
+STREAM_DEPTH = 1000
+"""Queue depth of stream topics (over 10 s at 12 ms)."""
+
+
+def qos_for(spec: TopicSpec):
+    """Return the rclpy QoS profile of a topic (publishers and subscribers use the same)."""
+    from rclpy.qos import (  # noqa: PLC0415
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+
+    if spec.latched:
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=STREAM_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def message_class(msgtype: str) -> type:
+    """Import the Python class of a ROS type name ``pkg/msg/Type``.
+
+    Raises:
+        ValueError: if the name is malformed or the type cannot be imported.
+    """
+    parts = msgtype.split("/")
+    if len(parts) != 3 or parts[1] not in ("msg", "srv"):
+        msg = f"message type {msgtype!r}: expected 'pkg/msg/Type'"
+        raise ValueError(msg)
+    try:
+        module = importlib.import_module(f"{parts[0]}.{parts[1]}")
+        return getattr(module, parts[2])
+    except (ImportError, AttributeError) as exc:
+        msg = f"message type {msgtype!r}: cannot import ({exc})"
+        raise ValueError(msg) from None
+
+
+__all__ = [
+    "JOINT_COMMANDS",
+    "PERCEIVED_MOTION",
+    "PLAN_REPORT",
+    "PLAN_SERVICE",
+    "PLAYBACK_STATS",
+    "PROGRESS",
+    "RECORDED_TOPICS",
+    "REFERENCE",
+    "ROBOT_DESCRIPTION",
+    "STOP_SERVICE",
+    "STREAM_DEPTH",
+    "TRAJECTORY",
+    "TopicSpec",
+    "message_class",
+    "qos_for",
+]

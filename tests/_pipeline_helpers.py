@@ -1,0 +1,185 @@
+"""Shared helpers of the pipeline tests (playback, recording, planner node, CLI)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from rms_playback.robot_model import (
+    DEFAULT_JOINT_NAMES,
+    JointLimits,
+    load_joint_limits,
+    read_text,
+)
+from rms_playback.trajectory_check import RawPoint
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+URDF_PATH = REPO_ROOT / "config" / "kr500_rail.urdf"
+LIMITS_PATH = REPO_ROOT / "config" / "limits.yaml"
+Q_START = np.array(
+    [0.0, -1.2217304763960306, 0.6981317007977318, 0.0, 0.5235987755982988, 0.0, -5.5]
+)
+PERIOD_S = 0.012
+
+
+def limits() -> JointLimits:
+    """The robot's limits from the repository's config."""
+    return load_joint_limits(read_text(URDF_PATH, "URDF"), LIMITS_PATH, DEFAULT_JOINT_NAMES)
+
+
+def smooth_trajectory(
+    duration_s: float = 1.2, *, q0: np.ndarray | None = None, amplitude: float = 0.02
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A rest-to-rest trajectory at 12 ms: (t, q, qd, qdd), well within the limits."""
+    q0 = Q_START if q0 is None else q0
+    t = np.arange(round(duration_s / PERIOD_S) + 1) * PERIOD_S
+    w = 2.0 * np.pi / duration_s
+    shape = np.arange(1, 8) / 7.0
+    # q = q0 + A (1 - cos w t): rest at both ends in position, velocity 0 at both ends.
+    q = q0 + amplitude * np.outer(1.0 - np.cos(w * t), shape)
+    qd = amplitude * np.outer(w * np.sin(w * t), shape)
+    qdd = amplitude * np.outer(w**2 * np.cos(w * t), shape)
+    return t, q, qd, qdd
+
+
+def raw_points(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> list[RawPoint]:
+    """Trajectory arrays as RawPoints."""
+    return [
+        RawPoint(float(t[i]), q[i].tolist(), qd[i].tolist(), qdd[i].tolist()) for i in range(t.size)
+    ]
+
+
+def trajectory_msg(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray):
+    """A trajectory_msgs/JointTrajectory from arrays (imports ROS lazily)."""
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    msg = JointTrajectory()
+    msg.joint_names = list(DEFAULT_JOINT_NAMES)
+    for i in range(t.size):
+        point = JointTrajectoryPoint()
+        point.positions = q[i].tolist()
+        point.velocities = qd[i].tolist()
+        point.accelerations = qdd[i].tolist()
+        ns = round(float(t[i]) * 1e9)
+        point.time_from_start = Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        msg.points.append(point)
+    return msg
+
+
+class Spinner:
+    """Spin an executor with some nodes in a background thread (for in-process tests)."""
+
+    def __init__(self, *nodes):
+        import threading
+
+        from rclpy.executors import MultiThreadedExecutor
+
+        self.executor = MultiThreadedExecutor(num_threads=4)
+        for node in nodes:
+            self.executor.add_node(node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def stop(self):
+        self.executor.shutdown(timeout_sec=5.0)
+        self.thread.join(timeout=5.0)
+
+
+def wait_until(predicate, timeout_s: float, interval_s: float = 0.01) -> bool:
+    """Poll ``predicate`` until true or the timeout passes."""
+    import time
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(interval_s)
+    return bool(predicate())
+
+
+_TYPESTORE: list = []
+
+
+def _to_rosbags(value, typestore):
+    """Convert an rclpy message (recursively) into the typestore's dataclass."""
+    if hasattr(value, "get_fields_and_field_types"):
+        module = type(value).__module__.split(".")  # e.g. sensor_msgs.msg._joint_state
+        name = f"{module[0]}/msg/{type(value).__name__}"
+        cls = typestore.types[name]
+        kwargs = {}
+        for field in value.get_fields_and_field_types():
+            item = getattr(value, field)
+            kwargs[field] = _to_rosbags(item, typestore)
+        return cls(**kwargs)
+    if isinstance(value, list | tuple):
+        return [_to_rosbags(v, typestore) for v in value]
+    if hasattr(value, "typecode"):  # array.array of numbers
+        return np.array(value, dtype=np.float64 if value.typecode == "d" else None)
+    if isinstance(value, np.ndarray):
+        return value.astype(np.float64) if value.dtype.kind == "f" else value
+    return value
+
+
+def cdr(msg) -> bytes:
+    """Serialize an rclpy message to CDR exactly as a raw subscription delivers it.
+
+    rclpy.serialization.serialize_message of these wheels appends stray bytes after
+    the message (a raw subscription does not), so tests serialize with rosbags instead.
+    """
+    from rms_playback.recorder import build_typestore
+
+    if not _TYPESTORE:
+        _TYPESTORE.append(build_typestore())
+    store = _TYPESTORE[0]
+    name_parts = type(msg).__module__.split(".")
+    name = f"{name_parts[0]}/msg/{type(msg).__name__}"
+    return bytes(store.serialize_cdr(_to_rosbags(msg, store), name))
+
+
+def short_reference(duration_s: float = 1.2, *, lateral_mps2: float = 0.6):
+    """A short, renderable reference: upright at rest plus a smooth lateral push (core type)."""
+    from rms_planner.reference import MotionReference
+
+    n = round(duration_s / PERIOD_S) + 1
+    t = np.arange(n) * PERIOD_S
+    force = np.zeros((n, 3))
+    force[:, 2] = 9.81
+    force[:, 1] = (
+        lateral_mps2 * np.sin(np.pi * t / duration_s) ** 2 * np.sin(2 * np.pi * t / duration_s)
+    )
+    omega = np.zeros((n, 3))
+    omega[:, 2] = 0.05 * np.sin(2 * np.pi * t / duration_s)
+    return MotionReference(specific_force_head=force, angular_velocity_head=omega, name="short")
+
+
+def write_reference_csv(path: Path, reference) -> Path:
+    """Write a core reference as the CSV format reference_io reads."""
+    t = np.arange(reference.n_samples) * reference.dt_s
+    table = np.column_stack([t, reference.specific_force_head, reference.angular_velocity_head])
+    header = "t,f_x,f_y,f_z,w_x,w_y,w_z"
+    np.savetxt(path, table, delimiter=",", header=header, comments="")
+    return path
+
+
+QUICK_OPTIONS = {
+    "alpha": 0.9,
+    "beta": 0.9,
+    "gamma": 0.2,
+    "tune_alpha_beta": False,
+    "optimise_start": False,
+    "discretisation": "bspline",
+    "bspline_knots": 5,
+    "solver": "ipopt",
+    "max_iterations": 60,
+    "tolerance": 1e-4,
+}
+"""Planner options that solve a 1-2 s reference quickly (node and CLI tests)."""
+
+
+def write_quick_params(path: Path) -> Path:
+    """A planner parameters file with QUICK_OPTIONS."""
+    import yaml
+
+    path.write_text(yaml.safe_dump({"planner": {"ros__parameters": {"options": QUICK_OPTIONS}}}))
+    return path
