@@ -34,6 +34,7 @@ BAD_OPTIONS = [
     ("solver", {"solver": "fatrop", "discretisation": "bspline"}),
     ("max_iterations", {"max_iterations": 0}),
     ("max_time_s", {"max_time_s": -1.0}),
+    ("max_time_s", {"max_time_s": 5.0, "solver": "fatrop"}),
     ("tolerance", {"tolerance": 0.0}),
     ("start_configuration", {"start_configuration": (0.0, -1.0, 0.5)}),
     ("start_configuration", {"start_configuration": (0.0, -1.2, 0.7, 0.0, 0.5, 0.0, -1.0)}),

@@ -225,3 +225,12 @@ def test_uses_planner_and_playback_nodes_already_running(tmp_path):
         _counts(Path(summary["outputs"]["bag"]))[topics.JOINT_COMMANDS.name]
         == playback.last_stats.ticks
     )
+
+
+def test_ros_args_are_refused_with_the_option_to_use(capsys: pytest.CaptureFixture[str]) -> None:
+    from rms_planner.plan_cli import EXIT_INPUT, main
+
+    assert main(["--no-playback", "--ros-args", "-p", "options.alpha:=0.5"]) == EXIT_INPUT
+    err = capsys.readouterr().err
+    assert "--ros-args" in err
+    assert "--params-file" in err

@@ -349,3 +349,10 @@ def test_urdf_file_default_head_offset_equals_robot_yaml() -> None:
     np.testing.assert_allclose(
         [float(v) for v in origin.get("rpy", "").split()], config["head_offset"]["rpy_rad"]
     )
+
+
+def test_playback_uses_the_same_joint_order() -> None:
+    """rms_playback keeps its own copy (it must not import rms_planner): tie them."""
+    from rms_playback.robot_model import DEFAULT_JOINT_NAMES
+
+    assert tuple(DEFAULT_JOINT_NAMES) == JOINT_NAMES

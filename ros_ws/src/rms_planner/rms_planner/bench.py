@@ -1,8 +1,7 @@
 """Benchmark of the offline planner: ``python -m rms_planner.bench`` (entry point ``bench``).
 
-Plans the overtaking manoeuvre at 10 m/s (``bags/overtaking_10mps``, or a generated 12 s
-double lane change when the bag is missing: case ``overtaking_10mps_generated``) and
-prints ONE JSON line per run:
+Plans the overtaking manoeuvre at 10 m/s (``bags/overtaking_10mps``) and prints ONE
+JSON line per run:
 
 * case ``overtaking_10mps``: full resolution with each solver, and the k = 21 B-spline
   (IPOPT; FATROP needs the stage structure), alpha = beta = 0.3, gamma = 0.8 fixed,
@@ -26,74 +25,29 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from rms_planner import KUKA_PERIOD_S
-from rms_planner.errors import RmsError
 from rms_planner.options import PlannerOptions
 from rms_planner.reference import MotionReference
 
-GRAVITY_M_S2 = 9.81
 CASES = ("overtaking_10mps", "tuned", "horizon")
 
 
-def _smoothstep(s: np.ndarray) -> np.ndarray:
-    s = np.clip(s, 0.0, 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
-
-
-def generated_double_lane_change(
-    speed_m_s: float = 10.0, duration_s: float = 12.0, offset_m: float = 3.5
-) -> MotionReference:
-    """A 12 s double lane change (ISO 3888-1 layout) felt by the driver, generated.
-
-    Lanes: 15 m entry, 30 m transition, 25 m offset lane (3.5 m), 25 m transition, 15 m
-    exit, driven at constant speed after 0.5 s at rest-equivalent straight driving. The
-    lateral path uses quintic smooth steps; the specific force in the vehicle (head)
-    frame is the centripetal acceleration plus gravity, the angular velocity the yaw rate.
-
-    Args:
-        speed_m_s: vehicle speed, m/s.
-        duration_s: horizon, s.
-        offset_m: lateral offset of the middle lane, m.
-
-    Returns:
-        The reference, named ``overtaking_10mps_generated``.
-    """
-    n = round(duration_s / KUKA_PERIOD_S) + 1
-    t = np.arange(n) * KUKA_PERIOD_S
-    x = speed_m_s * (t - 0.5)
-    y = offset_m * (_smoothstep((x - 15.0) / 30.0) - _smoothstep((x - 70.0) / 25.0))
-    dy_dx = np.gradient(y, x)
-    d2y_dx2 = np.gradient(dy_dx, x)
-    heading = np.arctan(dy_dx)
-    curvature = d2y_dx2 / (1.0 + dy_dx**2) ** 1.5
-    yaw_rate = speed_m_s * curvature * np.cos(heading)
-    f = np.zeros((n, 3))
-    f[:, 1] = speed_m_s * yaw_rate  # centripetal, to the left for a left turn
-    f[:, 2] = GRAVITY_M_S2
-    w = np.zeros((n, 3))
-    w[:, 2] = yaw_rate
-    return MotionReference(f, w, name="overtaking_10mps_generated")
-
-
 def overtaking_reference() -> MotionReference:
-    """The 10 m/s overtaking reference from ``bags/overtaking_10mps`` (or generated)."""
-    try:
-        from rms_planner.paths import bags_dir  # noqa: PLC0415
-        from rms_planner.reference_io import read_reference  # noqa: PLC0415
+    """The 10 m/s overtaking reference from ``bags/overtaking_10mps``.
 
-        path = bags_dir() / "overtaking_10mps"
-        if path.exists():
-            ref = read_reference(path)
-            return MotionReference(
-                ref.specific_force_head,
-                ref.angular_velocity_head,
-                name="overtaking_10mps",
-                frame_id=ref.frame_id,
-                stamp_ns=ref.stamp_ns,
-            )
-    except (ImportError, RmsError) as exc:
-        print(f"# bag not usable ({exc}); using the generated manoeuvre", file=sys.stderr)
-    return generated_double_lane_change()
+    Raises:
+        ReferenceInputError: the shipped bag is missing or unreadable.
+    """
+    from rms_planner.paths import bags_dir  # noqa: PLC0415
+    from rms_planner.reference_io import read_reference  # noqa: PLC0415
+
+    ref = read_reference(bags_dir() / "overtaking_10mps")
+    return MotionReference(
+        ref.specific_force_head,
+        ref.angular_velocity_head,
+        name="overtaking_10mps",
+        frame_id=ref.frame_id,
+        stamp_ns=ref.stamp_ns,
+    )
 
 
 def repeated(reference: MotionReference, times: int, name: str) -> MotionReference:

@@ -43,9 +43,9 @@ ANGULAR_VELOCITY_EPS_RAD_S = 2e-3
 what can be perceived carries no meaning, and a smaller value makes the direction term
 nearly discontinuous at zero rate. The value sets a floor under the rate-direction term
 wherever the reference rate is near zero, so it trades cost fidelity against solver
-effort. Measured on overtaking_10mps, full resolution, IPOPT, from standstill at the online start pose (cost of
-the offline optimum / of the online planner, iterations): 5e-3: 0.0272 / 0.491, 60;
-2e-3: 0.0100 / 0.494, 65; 1e-3: 0.0038 / 0.494, 104."""
+effort. Measured on overtaking_10mps, full resolution, IPOPT, from standstill at the
+online start pose (cost of the offline optimum / of the online planner, iterations):
+5e-3: 0.0272 / 0.491, 60; 2e-3: 0.0100 / 0.494, 65; 1e-3: 0.0038 / 0.494, 104."""
 
 OMEGA_THRESHOLD_RAD_S = 0.05236
 """Perception threshold of angular rates (thesis eq. 3.1, 3 deg/s)."""

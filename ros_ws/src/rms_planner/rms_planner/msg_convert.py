@@ -287,7 +287,7 @@ def trajectory_to_msg(
         qd: (N, 7) velocities.
         qdd: (N, 7) accelerations.
         dt_s: sample period, s.
-        stamp_ns: header stamp (the reference's), ns.
+        stamp_ns: header stamp, ns (0: start on receipt).
     """
     msg = JointTrajectory()
     msg.header.stamp = ns_to_stamp(stamp_ns)

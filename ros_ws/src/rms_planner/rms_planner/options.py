@@ -71,7 +71,7 @@ class PlannerOptions:
             setup grows with N^2 in CasADi's interface; see ``bench``).
         max_iterations: iteration limit of the solver (per solve).
         max_time_s: wall-clock limit of a solve, s, or None. IPOPT honours it
-            (``max_wall_time``); FATROP has no time limit and ignores it.
+            (``max_wall_time``); FATROP has no time limit, so it is refused with FATROP.
         tolerance: convergence tolerance (optimality and constraint violation).
         warm_start: ``"zero"`` (standing at the start pose), ``"online"`` (the online
             planner's solution) or ``"supplied"`` (``warm_start_trajectory``).
@@ -158,6 +158,12 @@ def validate_options(
         t = float(options.max_time_s)
         if not (math.isfinite(t) and t > 0.0):
             msg = f"max_time_s: need a positive number of seconds or None, got {t}"
+            raise OptionsError(msg)
+        if options.solver == "fatrop":
+            msg = (
+                "max_time_s: FATROP (through CasADi) has no wall-time limit; use "
+                "solver='ipopt' or limit max_iterations instead"
+            )
             raise OptionsError(msg)
     tol = float(options.tolerance)
     if not (math.isfinite(tol) and 0.0 < tol < 1.0):

@@ -432,6 +432,7 @@ class PlanRun:
             options_to_msg,
             reference_to_msg,
         )
+        from rms_planner.paths import config_dir  # noqa: PLC0415
         from rms_planner.reference_io import (  # noqa: PLC0415
             load_reference_input_options,
             read_reference,
@@ -447,10 +448,8 @@ class PlanRun:
                 if k.startswith("options.")
             }
             options = options_from_parameters(option_values)
-            try:
-                input_options = load_reference_input_options()
-            except RmsError:
-                input_options = None
+            input_file = config_dir() / "reference_input.yaml"
+            input_options = load_reference_input_options() if input_file.is_file() else None
             reference = read_reference(reference_path, topic=args.topic, options=input_options)
         except RmsError as exc:
             print(f"plan: {exc}", file=sys.stderr)
@@ -472,7 +471,9 @@ class PlanRun:
 
             def on_stats(msg: Any) -> None:
                 stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                if stamp_ns >= self.request_time_ns > 0:
+                # "preempted": an earlier trajectory (e.g. a latched one from a planner
+                # that was already running) was cut short by this run's trajectory.
+                if stamp_ns >= self.request_time_ns > 0 and msg.reason != "preempted":
                     stats_msgs.append(msg)
 
             def on_progress(msg: Any) -> None:
@@ -678,8 +679,15 @@ class _Interrupted(Exception):  # noqa: N818
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run rms_planner plan`` / ``python -m rms_planner.plan_cli``."""
     raw = list(sys.argv[1:] if argv is None else argv)
-    if "--ros-args" in raw:  # ROS arguments are not used by this command (pass files instead)
-        raw = raw[: raw.index("--ros-args")]
+    if "--ros-args" in raw:
+        # The nodes this command starts take their parameters from --params-file and
+        # --playback-params-file; silently dropping ROS arguments would lose settings.
+        print(
+            "plan: --ros-args is not supported by this command; pass parameter files with "
+            "--params-file (planner) and --playback-params-file (playback)",
+            file=sys.stderr,
+        )
+        return EXIT_INPUT
     args = parse_args(raw)
     if hasattr(signal, "SIGUSR1"):
         faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack

@@ -257,8 +257,11 @@ class PlannerNode(Node):
         report.header.stamp = self.get_clock().now().to_msg()
         response.report = report
         if result.q is not None:
+            # Header stamp 0: "start on receipt" (joint_trajectory_controller's convention).
+            # The reference's stamp is when the vehicle drove, often long ago; a controller
+            # would take a past stamp as "already running" and skip ahead.
             response.trajectory = trajectory_to_msg(
-                result.q, result.qd, result.qdd, reference.dt_s, stamp_ns=reference.stamp_ns
+                result.q, result.qd, result.qdd, reference.dt_s, stamp_ns=0
             )
         response.success = bool(report.success)
         response.message = result_message(report)
@@ -307,7 +310,7 @@ def main(args: list[str] | None = None) -> int:
         return 1
     finally:
         if node is not None:
-            node.destroy_node()
+            node.destroy_node(wait_for_solve=False)
         rclpy.try_shutdown()
     return 0
 

@@ -45,6 +45,8 @@ TIMELINE = "playback"
 AXES = ("x", "y", "z")
 HIGHPASS_HZ = 0.4
 """Corner frequency of the angular-velocity high-pass the cost compares against (thesis 3.1.1)."""
+HIGHPASS_ORDER = 1
+"""Single-pass Butterworth order of that high-pass (as rms_planner.preprocess)."""
 COST_TERMS = ("cost_a_abs", "cost_a_dir", "cost_w_abs", "cost_w_dir", "cost_tuning")
 
 
@@ -63,16 +65,22 @@ def _scalars(rec, entity: str, t_s: NDArray[np.float64], values: NDArray[np.floa
 def highpass(
     values: NDArray[np.float64], dt_s: float, corner_hz: float = HIGHPASS_HZ
 ) -> NDArray[np.float64] | None:
-    """Zero-phase 2nd-order Butterworth high-pass per column (the planner's 0.4 Hz filter).
+    """The planner's 0.4 Hz rate high-pass per column, for display next to the reference.
 
-    Returns None when the signal is too short to filter.
+    The same filter as ``rms_planner.preprocess.highpass_angular_velocity`` (a first-order
+    Butterworth run forwards and backwards, zero phase, padding cut to the signal length);
+    rms_playback does not import rms_planner, so a test ties the two together.
+
+    Returns None when the signal is too short to filter (fewer than 2 samples).
     """
     from scipy.signal import butter, sosfiltfilt  # noqa: PLC0415
 
-    if values.shape[0] < 16:
+    n = values.shape[0]
+    if n < 2:
         return None
-    sos = butter(2, corner_hz, btype="highpass", fs=1.0 / dt_s, output="sos")
-    return sosfiltfilt(sos, values, axis=0)
+    sos = butter(HIGHPASS_ORDER, corner_hz, btype="highpass", fs=1.0 / dt_s, output="sos")
+    default_pad = 3 * (2 * len(sos) + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum()))
+    return sosfiltfilt(sos, values, axis=0, padlen=min(default_pad, n - 1))
 
 
 def _summary_markdown(data: RecordingData) -> str:
