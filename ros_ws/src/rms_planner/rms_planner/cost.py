@@ -36,16 +36,18 @@ from rms_planner.errors import OptionsError
 SPECIFIC_FORCE_EPS_M_S2 = 1e-2
 """Smoothing of the specific-force norm in the direction term, m/s^2 (|f| is ~9.81)."""
 
-ANGULAR_VELOCITY_EPS_RAD_S = 2e-3
+ANGULAR_VELOCITY_EPS_RAD_S = 3e-3
 """Smoothing of the angular-velocity norm in the direction term, rad/s.
 
-0.11 deg/s, about 1/26 of the perception threshold: the direction of a rate far below
+0.17 deg/s, about 1/17 of the perception threshold: the direction of a rate far below
 what can be perceived carries no meaning, and a smaller value makes the direction term
 nearly discontinuous at zero rate. The value sets a floor under the rate-direction term
 wherever the reference rate is near zero, so it trades cost fidelity against solver
-effort. Measured on overtaking_10mps, full resolution, IPOPT, from standstill at the
-online start pose (cost of the offline optimum / of the online planner, iterations):
-5e-3: 0.0272 / 0.491, 60; 2e-3: 0.0100 / 0.494, 65; 1e-3: 0.0038 / 0.494, 104."""
+effort. Measured on overtaking_10mps, full resolution, IPOPT from standstill at the
+default start pose, idle machine (offline optimum, IPOPT iterations, solve time; online
+planner's cost): 5e-3: 0.0272, 43 it, 2.7 s, online 0.491; 3e-3: 0.0162, 63 it, 4.0 s,
+online 0.494; 2e-3: 0.0100, 82 it, 5.4 s, online 0.494; 1e-3: 0.0038, 104 it (from the
+online start pose)."""
 
 OMEGA_THRESHOLD_RAD_S = 0.05236
 """Perception threshold of angular rates (thesis eq. 3.1, 3 deg/s)."""
