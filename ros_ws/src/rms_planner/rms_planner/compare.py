@@ -382,7 +382,7 @@ def run_case(
         ),
         "offline_full": (
             "online",
-            lambda: replace(common, discretisation="full", solver="fatrop", **warm("online")),
+            lambda: replace(common, discretisation="full", solver="ipopt", **warm("online")),
         ),
         "offline_full_tuned": (
             "offline_full",
@@ -394,7 +394,7 @@ def run_case(
                 tune_alpha_beta=True,
                 optimise_start=True,
                 discretisation="full",
-                solver="fatrop",
+                solver="ipopt",
                 **warm("offline_full"),
             ),
         ),
