@@ -194,3 +194,11 @@ def test_ipopt_wall_time_limit_is_reported_as_failure(robot, pulse) -> None:
     assert not result.success
     assert "WallTime" in result.status or "Time" in result.status, result.status
     assert np.isfinite(result.q).all()
+
+
+def test_published_trajectory_stays_on_the_solver_iterate(solved) -> None:
+    """The re-integrated (published) samples differ from the solver's by its gap error only."""
+    for result in solved.values():
+        assert result.solver_success
+        assert 0.0 <= result.solver_drift < 1e-6
+        assert result.summary()["solver_drift"] == result.solver_drift

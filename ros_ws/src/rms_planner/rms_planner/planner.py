@@ -289,13 +289,14 @@ def evaluate_plan(
     """Turn a solver outcome into a :class:`PlanResult` with the independent checks."""
     from rms_planner.verify import perceived_motion, verify_trajectory  # noqa: PLC0415
 
-    (q_sol, _, qdd), alpha, beta = nlp.unpack(outcome.x)
+    (q_sol, qd_sol, qdd), alpha, beta = nlp.unpack(outcome.x)
     if not options.tune_alpha_beta:
         alpha, beta = options.alpha, options.beta
     q0 = np.asarray(q_sol[0], dtype=np.float64)
     qdd = np.asarray(qdd, dtype=np.float64)
     qdd[-1] = 0.0
     q, qd = integrate(q0, qdd, prep.dt_s)
+    drift = max(float(np.max(np.abs(q - q_sol))), float(np.max(np.abs(qd - qd_sol))))
     f_p, w_p = perceived_motion(robot, q, qd, qdd)
     f_ref = np.asarray(prep.specific_force_head)
     w_ref = np.asarray(prep.angular_velocity_filtered)
@@ -355,6 +356,7 @@ def evaluate_plan(
         rms_angular_velocity=rms_w,
         progress=history,
         reference_name=reference.name,
+        solver_drift=drift,
     )
 
 

@@ -58,6 +58,10 @@ class PlanResult:
         rms_angular_velocity: (3,) RMS of filtered reference - perceived rate, rad/s.
         progress: the reported solver iterations.
         reference_name: the manoeuvre's name.
+        solver_drift: largest difference between the solver's own sampled q, qd and the
+            published ones (re-integrated from its accelerations with the exact
+            double-integrator recursion, which :mod:`rms_planner.verify` checks), rad or
+            m and rad/s or m/s; it measures how well the gap constraints were met.
     """
 
     success: bool
@@ -92,6 +96,7 @@ class PlanResult:
     rms_angular_velocity: NDArray[np.float64]
     progress: list[ProgressInfo] = field(default_factory=list)
     reference_name: str = "reference"
+    solver_drift: float = 0.0
 
     @property
     def n_samples(self) -> int:
@@ -126,6 +131,7 @@ class PlanResult:
             "gamma": self.gamma,
             "q0": [float(v) for v in self.q0],
             "violations": self.violations,
+            "solver_drift": self.solver_drift,
             "rms_specific_force": [float(v) for v in self.rms_specific_force],
             "rms_angular_velocity": [float(v) for v in self.rms_angular_velocity],
         }
