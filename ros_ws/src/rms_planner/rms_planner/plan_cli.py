@@ -30,9 +30,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from rms_planner.errors import RmsError
+from rms_planner.yaml_io import read_yaml
 
 DEFAULT_SCENARIO = "overtaking_10mps"
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
@@ -80,14 +79,7 @@ def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
         CliError: if the file cannot be read or is not a parameters file.
     """
     file = Path(path)
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8")) or {}
-    except OSError as exc:
-        msg = f"{file}: cannot read the parameters file ({exc.strerror})"
-        raise CliError(msg) from None
-    except yaml.YAMLError as exc:
-        msg = f"{file}: not valid YAML ({exc})"
-        raise CliError(msg) from None
+    data = read_yaml(file, what="the parameters file", error=CliError) or {}
     if not isinstance(data, dict):
         msg = f"{file}: expected a mapping of node names to 'ros__parameters'"
         raise CliError(msg)

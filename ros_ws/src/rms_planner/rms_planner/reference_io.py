@@ -51,13 +51,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 from scipy import interpolate, signal
 
 from rms_planner import KUKA_PERIOD_S
 from rms_planner.errors import ReferenceInputError, ReferenceOutputError
 from rms_planner.reference import MotionReference
+from rms_planner.yaml_io import read_yaml
 
 IMU_MSGTYPE = "sensor_msgs/msg/Imu"
 """The ROS 2 message type a reference bag carries."""
@@ -282,14 +282,7 @@ def load_reference_input_options(path: str | Path | None = None) -> ReferenceInp
 
         path = config_dir() / "reference_input.yaml"
     file = Path(path)
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except OSError as exc:
-        msg = f"{file}: cannot read reference input options ({exc.strerror})"
-        raise ReferenceInputError(msg) from None
-    except yaml.YAMLError as exc:
-        msg = f"{file}: not valid YAML ({exc})"
-        raise ReferenceInputError(msg) from None
+    data = read_yaml(file, what="reference input options", error=ReferenceInputError)
     if not isinstance(data, Mapping) or "reference_input" not in data:
         msg = f"{file}: expected a top-level 'reference_input' mapping"
         raise ReferenceInputError(msg)

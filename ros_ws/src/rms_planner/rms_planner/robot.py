@@ -25,11 +25,11 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from rms_planner import JOINT_NAMES
 from rms_planner.errors import RobotModelError
+from rms_planner.yaml_io import read_yaml
 
 ROBOT_CONFIG_FILE = "robot.yaml"
 """Name of the robot configuration file inside the config folder."""
@@ -298,14 +298,7 @@ def rpy_to_matrix(rpy: Sequence[float]) -> NDArray[np.float64]:
 
 
 def _read_yaml_mapping(path: Path) -> Mapping[str, Any]:
-    if not path.is_file():
-        msg = f"robot configuration file {path} does not exist"
-        raise RobotModelError(msg)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        msg = f"cannot read {path}: {exc}"
-        raise RobotModelError(msg) from exc
+    data = read_yaml(path, what="robot configuration file", error=RobotModelError)
     if not isinstance(data, Mapping):
         msg = f"{path}: expected a mapping at the top level, got {type(data).__name__}"
         raise RobotModelError(msg)
@@ -516,14 +509,7 @@ def _urdf_limits(root: ET.Element, path: Path) -> tuple[NDArray, NDArray, NDArra
 
 
 def _read_acceleration_limits(path: Path) -> NDArray:
-    if not path.is_file():
-        msg = f"limits file {path} does not exist"
-        raise RobotModelError(msg)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        msg = f"cannot read {path}: {exc}"
-        raise RobotModelError(msg) from exc
+    data = read_yaml(path, what="limits file", error=RobotModelError)
     if not isinstance(data, Mapping) or not isinstance(data.get("qdd_max"), Mapping):
         msg = f"{path}: field 'qdd_max' (a mapping joint name -> limit) is missing"
         raise RobotModelError(msg)

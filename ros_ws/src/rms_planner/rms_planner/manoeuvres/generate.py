@@ -23,7 +23,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from rms_planner import KUKA_PERIOD_S
 from rms_planner.errors import ReferenceInputError, RmsError
@@ -47,6 +46,7 @@ from rms_planner.manoeuvres.vehicle import (
 )
 from rms_planner.reference import MotionReference
 from rms_planner.reference_io import DEFAULT_TOPIC, ImuCovariance
+from rms_planner.yaml_io import read_yaml
 
 MODELS = ("lane_change", "landing")
 _EVERY = round(KUKA_PERIOD_S / FINE_STEP_S)
@@ -90,14 +90,7 @@ def load_generator_config(path: str | Path | None = None) -> GeneratorConfig:
 
         path = config_dir() / "manoeuvres.yaml"
     file = Path(path)
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except OSError as exc:
-        msg = f"{file}: cannot read ({exc.strerror})"
-        raise ReferenceInputError(msg) from None
-    except yaml.YAMLError as exc:
-        msg = f"{file}: not valid YAML ({exc})"
-        raise ReferenceInputError(msg) from None
+    data = read_yaml(file, what="the manoeuvres configuration", error=ReferenceInputError)
     try:
         root = data["manoeuvres"]
         epoch_ns = int(root["epoch_ns"])

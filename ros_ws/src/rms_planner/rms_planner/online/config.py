@@ -13,13 +13,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from rms_planner import JOINT_NAMES
 from rms_planner.errors import OptionsError
 from rms_planner.online.step_qp import QP_SOLVERS, LimitMargins
 from rms_planner.online.washout import WashoutConfig
 from rms_planner.paths import config_dir
+from rms_planner.yaml_io import read_yaml
 
 ONLINE_CONFIG_FILE = "online.yaml"
 """File name of the online planner's parameters in the config folder."""
@@ -238,16 +238,7 @@ def load_online_config(path: Path | str | None = None) -> OnlineConfig:
         OptionsError: the file is missing, not YAML, or holds an invalid value.
     """
     file = Path(path) if path is not None else online_config_path()
-    try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as exc:
-        msg = f"{file}: cannot read the online planner configuration ({exc.strerror})"
-        raise OptionsError(msg) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        msg = f"{file}: not valid YAML ({exc})"
-        raise OptionsError(msg) from None
+    data = read_yaml(file, what="the online planner configuration", error=OptionsError)
     return parse_online_config(data, str(file))
 
 
