@@ -1,20 +1,17 @@
 """Where the project's configuration and bags are found.
 
-Search order for the project root (the folder holding ``config/`` and ``bags/``):
-
-1. the ``RMS_ROOT`` environment variable (``env.sh`` sets it),
-2. the current directory or one of its parents holding ``config/robot.yaml``,
-3. the installed share directory of ``rms_planner`` (config and bags are installed there).
+The search (``RMS_ROOT``, the current directory and its parents, the source tree, the
+installed share directory of rms_planner) is :func:`rms_playback.project.find_project_root`,
+shared with the playback package; the root is the folder holding ``config/robot.yaml``.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-from rms_planner.errors import RobotModelError
+from rms_playback.project import ProjectRootNotFound, find_project_root
 
-_MARKER = Path("config") / "robot.yaml"
+from rms_planner.errors import RobotModelError
 
 
 def project_root() -> Path:
@@ -23,33 +20,10 @@ def project_root() -> Path:
     Raises:
         RobotModelError: if no such folder is found.
     """
-    env = os.environ.get("RMS_ROOT")
-    if env:
-        root = Path(env).expanduser().resolve()
-        if (root / _MARKER).is_file():
-            return root
-        msg = f"RMS_ROOT={env!r} does not contain {_MARKER}"
-        raise RobotModelError(msg)
-    here = Path.cwd().resolve()
-    for candidate in (here, *here.parents):
-        if (candidate / _MARKER).is_file():
-            return candidate
-    source_root = Path(__file__).resolve().parents[4]
-    if (source_root / _MARKER).is_file():
-        return source_root
     try:
-        from ament_index_python.packages import (  # noqa: PLC0415
-            PackageNotFoundError,
-            get_package_share_directory,
-        )
-
-        share = Path(get_package_share_directory("rms_planner"))
-        if (share / _MARKER).is_file():
-            return share
-    except (ImportError, PackageNotFoundError):
-        pass
-    msg = f"cannot find the rms project root ({_MARKER}): set RMS_ROOT or run from the repository"
-    raise RobotModelError(msg)
+        return find_project_root()
+    except ProjectRootNotFound as exc:
+        raise RobotModelError(str(exc)) from None
 
 
 def config_dir() -> Path:

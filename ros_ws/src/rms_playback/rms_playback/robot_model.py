@@ -13,7 +13,6 @@ angular velocity of the head frame, expressed in the head frame.
 from __future__ import annotations
 
 import math
-import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
+from rms_playback import project
 from rms_playback.errors import RobotDescriptionError
 
 DEFAULT_JOINT_NAMES: tuple[str, ...] = (
@@ -44,46 +44,17 @@ GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 HEAD_FRAME = "occupant_head"
 """Default name of the occupant head frame in the URDF."""
 
-_MARKER = Path("config") / "robot.yaml"
-
 
 def find_project_root() -> Path:
-    """Return the rms project root (the folder holding ``config/robot.yaml``).
-
-    Same search order as ``rms_planner.paths.project_root`` (a local copy): ``RMS_ROOT``,
-    then the current directory and its parents, then this source tree, then the
-    installed share directory of rms_planner.
+    """Return the rms project root (see :mod:`rms_playback.project`).
 
     Raises:
         RobotDescriptionError: if no such folder is found.
     """
-    env = os.environ.get("RMS_ROOT")
-    if env:
-        root = Path(env).expanduser().resolve()
-        if (root / _MARKER).is_file():
-            return root
-        msg = f"RMS_ROOT={env!r} does not contain {_MARKER}"
-        raise RobotDescriptionError(msg)
-    here = Path.cwd().resolve()
-    for candidate in (here, *here.parents):
-        if (candidate / _MARKER).is_file():
-            return candidate
-    source_root = Path(__file__).resolve().parents[4]
-    if (source_root / _MARKER).is_file():
-        return source_root
     try:
-        from ament_index_python.packages import (  # noqa: PLC0415
-            PackageNotFoundError,
-            get_package_share_directory,
-        )
-
-        share = Path(get_package_share_directory("rms_planner"))
-        if (share / _MARKER).is_file():
-            return share
-    except (ImportError, PackageNotFoundError):
-        pass
-    msg = f"cannot find the rms project root ({_MARKER}): set RMS_ROOT or run from the repository"
-    raise RobotDescriptionError(msg)
+        return project.find_project_root()
+    except project.ProjectRootNotFound as exc:
+        raise RobotDescriptionError(str(exc)) from None
 
 
 def default_urdf_path() -> Path:
