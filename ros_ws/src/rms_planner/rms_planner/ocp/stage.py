@@ -179,7 +179,9 @@ def _compile(functions: list[ca.Function]) -> Path | None:
         target = folder / f"rms_stage_{digest.hexdigest()[:20]}.so"
         if target.is_file():
             return target
-        partial = Path(tmp) / target.name
+        # Compile next to the target and rename: os.replace is atomic on one filesystem,
+        # so a concurrent process never loads a half-written library.
+        partial = folder / f".{target.name}.{os.getpid()}.partial"
         proc = subprocess.run(  # noqa: S603
             [compiler, *COMPILER_FLAGS, str(source), "-o", str(partial), "-lm"],
             capture_output=True,
@@ -187,9 +189,10 @@ def _compile(functions: list[ca.Function]) -> Path | None:
             check=False,
         )
         if proc.returncode != 0:
+            partial.unlink(missing_ok=True)
             msg = f"stage library: {compiler} failed: {proc.stderr[-2000:]}"
             raise SolverError(msg)
-        shutil.move(str(partial), str(target))  # atomic enough within one filesystem
+        os.replace(partial, target)
         return target
 
 
