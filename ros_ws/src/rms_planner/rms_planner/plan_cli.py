@@ -38,9 +38,12 @@ EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 SHUTDOWN_WATCHDOG_S = 20.0
 """After Ctrl-C / SIGTERM the process exits at the latest this long later, s."""
 DISCOVERY_WAIT_S = 1.5
+"""How long to look for planner / playback nodes already running before starting our own."""
+MATCH_WAIT_S = 10.0
+"""How long to wait for the services of a ``planner`` / ``playback`` node that is already on
+the graph to match (service discovery can lag the node's discovery under load), s."""
 HEARTBEAT_S = 5.0
 """A "solving ..." line is printed when no solver iteration was reported for this long, s."""
-"""How long to look for planner / playback nodes already running before starting our own."""
 
 
 class CliError(RmsError):
@@ -395,13 +398,23 @@ class PlanRun:
         # list also names services that only have clients, like ours).
         plan_probe = client.create_client(PlanTrajectory, topics.PLAN_SERVICE)
         stop_probe = client.create_client(Trigger, topics.STOP_SERVICE)
-        end = time.monotonic() + DISCOVERY_WAIT_S
+        start = time.monotonic()
         try:
             while True:
                 found_planner = plan_probe.service_is_ready()
                 found_playback = stop_probe.service_is_ready()
-                if (found_planner and (found_playback or not playback)) or time.monotonic() > end:
+                if found_planner and (found_playback or not playback):
                     return found_planner, found_playback
+                elapsed = time.monotonic() - start
+                if elapsed > DISCOVERY_WAIT_S:
+                    # A node of that name is up but its service has not matched yet: give
+                    # service discovery more time instead of starting a second planner.
+                    names = {name for name, _ns in client.get_node_names_and_namespaces()}
+                    pending = (not found_planner and "planner" in names) or (
+                        playback and not found_playback and "playback" in names
+                    )
+                    if not pending or elapsed > MATCH_WAIT_S:
+                        return found_planner, found_playback
                 if self.stop_event.wait(0.05):
                     raise _Interrupted
         finally:
