@@ -114,3 +114,30 @@ def test_online_warm_start_uses_the_provider(robot) -> None:
     result = planner.plan(ref, options, robot=robot)
     assert calls == [ref.n_samples]
     assert result.solver_success
+
+
+def test_online_warm_start_without_start_pose_starts_where_it_starts(robot) -> None:
+    ref = lateral_pulse_reference(0.06)
+    q_first = np.array(robot.q_start) + np.array([0.05, 0.02, -0.03, 0.0, 0.04, 0.0, 0.3])
+
+    def provider(reference: MotionReference, _model: object) -> tuple:
+        n = reference.n_samples
+        return np.tile(q_first, (n, 1)), np.zeros((n, 7)), np.zeros((n, 7))
+
+    options = PlannerOptions(solver="ipopt", warm_start="online", warm_start_provider=provider)
+    result = planner.plan(ref, options, robot=robot)
+    np.testing.assert_allclose(result.q0, q_first, atol=1e-9)
+
+
+def test_online_warm_start_outside_the_limits_names_the_joint(robot) -> None:
+    ref = lateral_pulse_reference(0.06)
+    q_bad = np.array(robot.q_start)
+    q_bad[6] = -1.0  # the rail ends at -2.5 m
+
+    def provider(reference: MotionReference, _model: object) -> tuple:
+        n = reference.n_samples
+        return np.tile(q_bad, (n, 1)), np.zeros((n, 7)), np.zeros((n, 7))
+
+    options = PlannerOptions(solver="ipopt", warm_start="online", warm_start_provider=provider)
+    with pytest.raises(OptionsError, match=r"warm_start: .*joint_e1 = -1\.0 is outside"):
+        planner.plan(ref, options, robot=robot)

@@ -216,10 +216,12 @@ def plan(
     if options.warm_start != "zero" and options.start_configuration is None:
         # No start pose was asked for: start where the warm-start trajectory starts (the
         # online planner's fixed start pose), so the initial guess is feasible.
-        q_start = np.array(warm[0][0], dtype=np.float64)
-        if not robot.within_limits(q_start):
-            msg = f"warm_start: the warm-start trajectory starts outside the limits: {q_start}"
-            raise OptionsError(msg)
+        first = dataclasses.replace(options, start_configuration=tuple(warm[0][0]))
+        try:
+            q_start = start_configuration(first, robot)
+        except OptionsError as exc:
+            msg = f"warm_start: the warm-start trajectory's first sample: {exc}"
+            raise OptionsError(msg) from None
     prep = prepare_reference(reference)
     library = _library(robot, options.tune_alpha_beta)
     knots = options.bspline_knots if options.discretisation == "bspline" else None
