@@ -274,6 +274,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument(
         "--timeout", type=float, default=3600.0, help="give up waiting after this long, s"
     )
+    parser.add_argument(
+        "--discovery-wait",
+        type=float,
+        default=DISCOVERY_WAIT_S,
+        metavar="S",
+        help="look this long for planner / playback nodes already running before starting "
+        f"our own, s (default {DISCOVERY_WAIT_S}; raise it when DDS discovery is slow)",
+    )
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
     return parser.parse_args(argv)
 
@@ -406,14 +414,14 @@ class PlanRun:
                 if found_planner and (found_playback or not playback):
                     return found_planner, found_playback
                 elapsed = time.monotonic() - start
-                if elapsed > DISCOVERY_WAIT_S:
+                if elapsed > self.args.discovery_wait:
                     # A node of that name is up but its service has not matched yet: give
                     # service discovery more time instead of starting a second planner.
                     names = {name for name, _ns in client.get_node_names_and_namespaces()}
                     pending = (not found_planner and "planner" in names) or (
                         playback and not found_playback and "playback" in names
                     )
-                    if not pending or elapsed > MATCH_WAIT_S:
+                    if not pending or elapsed > max(MATCH_WAIT_S, self.args.discovery_wait):
                         return found_planner, found_playback
                 if self.stop_event.wait(0.05):
                     raise _Interrupted
