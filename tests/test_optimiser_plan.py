@@ -202,3 +202,10 @@ def test_published_trajectory_stays_on_the_solver_iterate(solved) -> None:
         assert result.solver_success
         assert 0.0 <= result.solver_drift < 1e-6
         assert result.summary()["solver_drift"] == result.solver_drift
+
+
+def test_solve_time_is_split_into_evaluation_and_solver_work(solved) -> None:
+    """The benchmark's evaluation_time_s is a measured part of the solve, not a guess."""
+    for result in solved.values():
+        assert 0.0 < result.evaluation_time_s < result.solve_time_s
+        assert result.summary()["evaluation_time_s"] == round(result.evaluation_time_s, 4)

@@ -239,6 +239,7 @@ def plan(
     )
     setup_time += outcome.setup_time_s
     solve_time = outcome.solve_time_s
+    evaluation_time = outcome.evaluation_time_s
     iterations = outcome.iterations
     history = list(outcome.history)
     if knots is not None and options.bspline_refine:
@@ -259,6 +260,7 @@ def plan(
         )
         setup_time += outcome.setup_time_s
         solve_time += outcome.solve_time_s
+        evaluation_time += outcome.evaluation_time_s
         iterations += outcome.iterations
         history += outcome.history
     return evaluate_plan(
@@ -270,6 +272,7 @@ def plan(
         options=options,
         solve_time_s=solve_time,
         setup_time_s=setup_time,
+        evaluation_time_s=evaluation_time,
         iterations=iterations,
         history=history,
     )
@@ -286,6 +289,7 @@ def evaluate_plan(
     solve_time_s: float,
     setup_time_s: float,
     iterations: int,
+    evaluation_time_s: float = 0.0,
     history: list[ProgressInfo],
 ) -> PlanResult:
     """Turn a solver outcome into a :class:`PlanResult` with the independent checks."""
@@ -332,6 +336,7 @@ def evaluate_plan(
         iterations=int(iterations),
         solve_time_s=float(solve_time_s),
         setup_time_s=float(setup_time_s),
+        evaluation_time_s=float(evaluation_time_s),
         t_s=prep.t_s,
         q=q,
         qd=qd,

@@ -30,6 +30,9 @@ class PlanResult:
         iterations: solver iterations (summed over the refinement steps).
         solve_time_s: wall time inside the solver(s), s.
         setup_time_s: wall time to build the problem(s) and solver(s), s.
+        evaluation_time_s: the part of ``solve_time_s`` spent evaluating the NLP's
+            functions and derivatives; the rest is the solver's own work (IPOPT: mostly
+            the sparse factorisation of its KKT system), s.
         t_s: (N,) sample times from 0, s.
         q: (N, 7) joint positions, JOINT_NAMES order, rad / m.
         qd: (N, 7) joint velocities, rad/s / m/s.
@@ -97,6 +100,7 @@ class PlanResult:
     progress: list[ProgressInfo] = field(default_factory=list)
     reference_name: str = "reference"
     solver_drift: float = 0.0
+    evaluation_time_s: float = 0.0
 
     @property
     def n_samples(self) -> int:
@@ -121,6 +125,7 @@ class PlanResult:
             "success": self.success,
             "solve_time_s": round(self.solve_time_s, 4),
             "setup_time_s": round(self.setup_time_s, 4),
+            "evaluation_time_s": round(self.evaluation_time_s, 4),
             "cost": self.cost,
             "objective": self.objective,
             "standstill_cost": self.standstill_cost,

@@ -70,6 +70,9 @@ class SolveOutcome:
         iterations: iterations taken.
         solve_time_s: wall time of the solve, s.
         setup_time_s: wall time to create the solver (derivative functions, structure), s.
+        evaluation_time_s: the part of ``solve_time_s`` spent evaluating the NLP functions
+            (objective, constraints and their derivatives, CasADi's ``t_wall_nlp_*``
+            statistics); the rest is the solver's own work, mostly its linear algebra.
         objective: objective at ``x``.
         infeasibility: max constraint violation at ``x``.
         history: progress of every reported iteration.
@@ -84,6 +87,7 @@ class SolveOutcome:
     objective: float
     infeasibility: float
     history: list[ProgressInfo] = field(default_factory=list)
+    evaluation_time_s: float = 0.0
 
 
 def infeasibility(nlp: Nlp, x: NDArray[np.float64], g: NDArray[np.float64]) -> float:
@@ -427,7 +431,22 @@ def solve_nlp(
         objective=f,
         infeasibility=infeas,
         history=history,
+        evaluation_time_s=evaluation_time(stats),
     )
 
 
-__all__ = ["ProgressInfo", "SolveOutcome", "clear_solver_cache", "infeasibility", "solve_nlp"]
+def evaluation_time(stats: dict[str, object]) -> float:
+    """Wall time a CasADi solver spent in its NLP functions (sum of ``t_wall_nlp_*``), s."""
+    return float(
+        sum(float(v) for k, v in stats.items() if k.startswith("t_wall_nlp_"))  # type: ignore[arg-type]
+    )
+
+
+__all__ = [
+    "ProgressInfo",
+    "SolveOutcome",
+    "clear_solver_cache",
+    "evaluation_time",
+    "infeasibility",
+    "solve_nlp",
+]
