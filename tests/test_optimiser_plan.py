@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -209,3 +212,27 @@ def test_solve_time_is_split_into_evaluation_and_solver_work(solved) -> None:
     for result in solved.values():
         assert 0.0 < result.evaluation_time_s < result.solve_time_s
         assert result.summary()["evaluation_time_s"] == round(result.evaluation_time_s, 4)
+
+
+_BLAS_PROBE = """
+import ctypes, os, sys
+import casadi
+from rms_planner.ocp.solve import single_threaded_blas
+lib = ctypes.CDLL(os.path.join(os.path.dirname(casadi.__file__), "libcasadi-tp-openblas.so.0"))
+changed = single_threaded_blas()
+print(changed, lib.openblas_get_num_threads())
+"""
+
+
+@pytest.mark.parametrize(("user_threads", "expected"), [(None, "True 1"), ("2", "False 2")])
+def test_casadi_blas_runs_single_threaded_unless_the_user_says_otherwise(
+    user_threads: str | None, expected: str
+) -> None:
+    """MUMPS's OpenBLAS gets one thread (its second only spun); OPENBLAS_NUM_THREADS wins."""
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if user_threads is not None:
+        env["OPENBLAS_NUM_THREADS"] = user_threads
+    out = subprocess.run(
+        [sys.executable, "-c", _BLAS_PROBE], env=env, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.split("\n")[-2] == expected, out.stdout + out.stderr

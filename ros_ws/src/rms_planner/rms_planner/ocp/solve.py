@@ -17,6 +17,18 @@
   thread's output) is dropped. Without a callback
   nothing is redirected and progress is reported once, after the solve.
 
+Two machine settings, both measured on the 2-core benchmark machine
+(``python -m rms_planner.bench``, overtaking 10 m/s):
+
+* CasADi's bundled OpenBLAS (used by MUMPS) is set to one thread
+  (:func:`single_threaded_blas`) unless ``OPENBLAS_NUM_THREADS`` is set. Its second
+  thread only spun: full IPOPT solve 3.5 s either way, but 4.4 s user + 3.8 s system CPU
+  time with two threads against 3.7 s + 0.05 s with one, so planning no longer takes the
+  core a playback running beside it needs.
+* MUMPS's workspace over-allocation ``mumps_mem_percent`` is 5 % instead of IPOPT's
+  1000 %: less memory to fault in per factorisation, solve 4.0 s -> 3.5 s (full) and
+  7.0 s -> 6.0 s (k = 21). IPOPT enlarges the workspace by itself if MUMPS asks.
+
 The outcome is never assumed: success is ``stats()['success']``, and the last iterate
 is returned either way, marked as failed when the solver did not converge.
 """
@@ -159,6 +171,34 @@ class _IterationCallback(ca.Callback):  # type: ignore[misc]
         return [0]
 
 
+MUMPS_MEM_PERCENT = 5
+"""IPOPT's ``mumps_mem_percent`` (module docstring)."""
+
+_BLAS_LIBRARY = "libcasadi-tp-openblas.so.0"
+_blas_configured = False
+
+
+def single_threaded_blas() -> bool:
+    """Set CasADi's bundled OpenBLAS to one thread (once), unless the user chose a count.
+
+    Returns:
+        True if the thread count was set here, False if ``OPENBLAS_NUM_THREADS`` is set
+        or CasADi ships no OpenBLAS of its own (another build: nothing to change).
+    """
+    global _blas_configured  # noqa: PLW0603
+    if _blas_configured or "OPENBLAS_NUM_THREADS" in os.environ:
+        return _blas_configured
+    path = os.path.join(os.path.dirname(ca.__file__), _BLAS_LIBRARY)
+    if not os.path.isfile(path):
+        return False
+    try:
+        ctypes.CDLL(path).openblas_set_num_threads(1)
+    except (OSError, AttributeError):
+        return False
+    _blas_configured = True
+    return True
+
+
 WARM_START_IPOPT: dict[str, object] = {
     "mu_init": 1e-5,
     "bound_push": 1e-6,
@@ -271,6 +311,7 @@ def _create(
             "max_iter": int(max_iterations),
             "tol": float(tolerance),
             "constr_viol_tol": float(tolerance),
+            "mumps_mem_percent": MUMPS_MEM_PERCENT,
         }
         if warm:
             ipopt.update(WARM_START_IPOPT)
@@ -356,6 +397,7 @@ def solve_nlp(
             progress(info)
 
     t0 = time.perf_counter()
+    single_threaded_blas()
     live_fatrop = solver == "fatrop" and progress is not None
     key = (
         id(nlp.hess_lag),
@@ -448,5 +490,6 @@ __all__ = [
     "clear_solver_cache",
     "evaluation_time",
     "infeasibility",
+    "single_threaded_blas",
     "solve_nlp",
 ]
