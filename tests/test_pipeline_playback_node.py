@@ -63,12 +63,23 @@ def _positions(commands):
     return np.array([c.position for c in commands])
 
 
+def _publish(node, msg, subscribers=1):
+    """Publish a trajectory once the playback (and any recorder) subscription matched.
+
+    The playback node subscribes volatile (it never takes a latched trajectory), so a
+    message published before the match would not reach it.
+    """
+    pub = node.trajectory_pub
+    assert wait_until(lambda: pub.get_subscription_count() >= subscribers, 10.0)
+    pub.publish(msg)
+
+
 def test_plays_records_and_counts_every_command(playback, client_node, tmp_path):
     recorder = RecorderNode(output=tmp_path / "rec")
     spinner = Spinner(playback, client_node, recorder)
     try:
         t, q, qd, qdd = smooth_trajectory(1.2)
-        client_node.trajectory_pub.publish(trajectory_msg(t, q, qd, qdd))
+        _publish(client_node, trajectory_msg(t, q, qd, qdd), subscribers=2)
         assert playback.wait_for_runs(1, timeout_s=15.0)
         stats = playback.last_stats
         assert stats.reason == "completed", stats.reason
@@ -155,7 +166,7 @@ def _bad(field):
 def test_broken_trajectory_is_rejected_without_moving(playback, client_node, field, match):
     spinner = Spinner(playback, client_node)
     try:
-        client_node.trajectory_pub.publish(_bad(field))
+        _publish(client_node, _bad(field))
         assert playback.wait_for_runs(1, timeout_s=10.0)
     finally:
         spinner.stop()
@@ -177,7 +188,7 @@ def test_start_mismatch_reject_policy(client_node):
     )
     spinner = Spinner(node, client_node)
     try:
-        client_node.trajectory_pub.publish(trajectory_msg(*smooth_trajectory(1.2)))
+        _publish(client_node, trajectory_msg(*smooth_trajectory(1.2)))
         assert node.wait_for_runs(1, timeout_s=10.0)
     finally:
         spinner.stop()
@@ -199,7 +210,7 @@ def test_stop_service_decelerates_within_limits(playback, client_node):
     spinner = Spinner(playback, client_node)
     try:
         t, q, qd, qdd = smooth_trajectory(2.4, amplitude=0.05)
-        client_node.trajectory_pub.publish(trajectory_msg(t, q, qd, qdd))
+        _publish(client_node, trajectory_msg(t, q, qd, qdd))
         assert wait_until(lambda: len(client_node.commands) > 60, 10.0)
         assert stop_client.wait_for_service(timeout_sec=5.0)
         response = stop_client.call(Trigger.Request(), timeout_sec=5.0)
@@ -227,10 +238,10 @@ def test_new_trajectory_preempts_safely_then_plays(playback, client_node):
     spinner = Spinner(playback, client_node)
     try:
         t, q, qd, qdd = smooth_trajectory(2.4, amplitude=0.05)
-        client_node.trajectory_pub.publish(trajectory_msg(t, q, qd, qdd))
+        _publish(client_node, trajectory_msg(t, q, qd, qdd))
         assert wait_until(lambda: len(client_node.commands) > 50, 10.0)
         t2, q2, qd2, qdd2 = smooth_trajectory(0.6, amplitude=0.002)
-        client_node.trajectory_pub.publish(trajectory_msg(t2, q2, qd2, qdd2))
+        _publish(client_node, trajectory_msg(t2, q2, qd2, qdd2))
         assert playback.wait_for_runs(1, timeout_s=10.0)
         first = playback.last_stats
         assert playback.wait_for_runs(2, timeout_s=20.0)
@@ -247,3 +258,35 @@ def test_new_trajectory_preempts_safely_then_plays(playback, client_node):
     assert np.all(np.abs(np.diff(positions, axis=0)) <= lim.q_dot_max * PERIOD_S)
     assert np.all(np.abs(np.diff(velocities, axis=0)) <= lim.q_ddot_max * PERIOD_S * 1.05 + 1e-9)
     np.testing.assert_allclose(positions[-t2.size :], q2, atol=1e-12)
+
+
+def test_a_latched_trajectory_from_before_never_starts_the_robot(client_node):
+    """A plan latched before the playback node came up is not played; a new one is."""
+    from rms_planner.plan_cli import playback_subscribed
+
+    t, q, qd, qdd = smooth_trajectory(0.6, amplitude=0.002)
+    client_node.trajectory_pub.publish(trajectory_msg(t, q, qd, qdd))  # latched, no reader
+    spinner = Spinner(client_node)
+    try:
+        assert not playback_subscribed(client_node)
+    finally:
+        spinner.stop()
+    node = PlaybackNode(
+        parameter_overrides=[
+            Parameter("initial_position", Parameter.Type.DOUBLE_ARRAY, Q_START.tolist())
+        ]
+    )
+    spinner = Spinner(node, client_node)
+    try:
+        assert wait_until(lambda: playback_subscribed(client_node), 10.0)
+        assert wait_until(lambda: client_node.trajectory_pub.get_subscription_count() >= 1, 10.0)
+        assert not node.wait_for_runs(1, timeout_s=1.5)  # the latched plan is not played
+        assert client_node.commands == []
+        client_node.trajectory_pub.publish(trajectory_msg(t, q, qd, qdd))
+        assert node.wait_for_runs(1, timeout_s=10.0)
+        assert wait_until(lambda: len(client_node.commands) == node.last_stats.ticks, 5.0)
+    finally:
+        spinner.stop()
+        node.destroy_node()
+    assert node.last_stats.reason == "completed"
+    assert node.last_stats.ticks == t.size

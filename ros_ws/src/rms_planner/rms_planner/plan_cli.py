@@ -98,6 +98,24 @@ def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
     return merged
 
 
+def playback_subscribed(node: Any) -> bool:
+    """Whether a node serving the playback stop service subscribes to the trajectory topic.
+
+    Args:
+        node: any rclpy node (its view of the graph is used).
+
+    Returns:
+        True once the playback node's trajectory subscription is on the graph.
+    """
+    from rms_playback import topics  # noqa: PLC0415
+
+    for info in node.get_subscriptions_info_by_topic(topics.TRAJECTORY.name):
+        services = node.get_service_names_and_types_by_node(info.node_name, info.node_namespace)
+        if any(name == topics.STOP_SERVICE for name, _types in services):
+            return True
+    return False
+
+
 def _num(value: Any) -> float | None:
     try:
         v = float(value)
@@ -484,8 +502,8 @@ class PlanRun:
 
             def on_stats(msg: Any) -> None:
                 stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                # "preempted": an earlier trajectory (e.g. a latched one from a planner
-                # that was already running) was cut short by this run's trajectory.
+                # "preempted": an earlier trajectory (one an external playback node was
+                # still playing) was cut short by this run's trajectory.
                 if stamp_ns >= self.request_time_ns > 0 and msg.reason != "preempted":
                     stats_msgs.append(msg)
 
@@ -561,6 +579,14 @@ class PlanRun:
             request.options = options_to_msg(options)
             # Give the recorder's subscriptions time to match the publishers.
             self.wait(lambda: self.recorder.count(topics.ROBOT_DESCRIPTION.name) > 0, 3.0)
+            # The playback node takes only trajectories published after it subscribed
+            # (never a latched old one), so it must be subscribed before the plan is.
+            if playback and not self.wait(lambda: playback_subscribed(client), MATCH_WAIT_S):
+                msg = (
+                    f"no playback node subscribes to {topics.TRAJECTORY.name} after "
+                    f"{MATCH_WAIT_S:.0f} s; not planning a trajectory nobody would play"
+                )
+                raise CliError(msg)
             self.request_time_ns = client.get_clock().now().nanoseconds
             self.log(
                 f"planning: {options.discretisation}"

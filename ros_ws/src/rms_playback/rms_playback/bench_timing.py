@@ -117,8 +117,13 @@ def main(argv: list[str] | None = None) -> int:
     for executor in executors:
         threading.Thread(target=executor.spin, daemon=True).start()
     # Let discovery finish first (as in the plan command, where planning takes longer):
-    # reliable writers block while new readers are being matched.
+    # reliable writers block while new readers are being matched. The playback node takes
+    # only trajectories published after its subscription matched.
     time.sleep(1.5)
+    expected = 2 if args.record else 1
+    deadline = time.monotonic() + 10.0
+    while pub.get_subscription_count() < expected and time.monotonic() < deadline:
+        time.sleep(0.05)
     load = None
     if args.load:
         cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []

@@ -168,11 +168,13 @@ class PlaybackNode(Node):
         self._stats_pub = self.create_publisher(
             PlaybackStats, topics.PLAYBACK_STATS.name, topics.qos_for(topics.PLAYBACK_STATS)
         )
+        # Volatile on purpose: a trajectory latched before this node subscribed (an
+        # earlier plan) must never start the robot (topics.live_qos).
         self.create_subscription(
             JointTrajectory,
             topics.TRAJECTORY.name,
             self._on_trajectory,
-            topics.qos_for(topics.TRAJECTORY),
+            topics.live_qos(),
         )
         self.create_service(Trigger, topics.STOP_SERVICE, self._on_stop)
 

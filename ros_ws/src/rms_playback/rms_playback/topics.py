@@ -4,6 +4,12 @@
 still gets: the robot description, the reference, the planned trajectory, the plan report
 and the playback statistics. Stream topics are reliable and volatile with a deep queue so
 a recorder loses nothing.
+
+One subscriber must not get the latched message: the playback node. A trajectory latched
+by a planner from an earlier plan would otherwise start moving the robot (with a person
+in it) the moment a playback node comes up. It subscribes with :func:`live_qos` (reliable,
+volatile), which matches the transient-local publisher but receives only what is
+published after it subscribed.
 """
 
 from __future__ import annotations
@@ -82,6 +88,27 @@ def qos_for(spec: TopicSpec):
     )
 
 
+def live_qos():
+    """QoS of a subscriber that acts only on messages published after it subscribed.
+
+    Reliable and volatile, depth 1: compatible with a latched publisher (a volatile
+    reader matches a transient-local writer) without receiving its history.
+    """
+    from rclpy.qos import (  # noqa: PLC0415
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
 def message_class(msgtype: str) -> type:
     """Import the Python class of a ROS type name ``pkg/msg/Type``.
 
@@ -114,6 +141,7 @@ __all__ = [
     "STREAM_DEPTH",
     "TRAJECTORY",
     "TopicSpec",
+    "live_qos",
     "message_class",
     "qos_for",
 ]
