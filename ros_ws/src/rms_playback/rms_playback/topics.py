@@ -64,8 +64,8 @@ STREAM_DEPTH = 1000
 """Queue depth of stream topics (over 10 s at 12 ms)."""
 
 
-def qos_for(spec: TopicSpec):
-    """Return the rclpy QoS profile of a topic (publishers and subscribers use the same)."""
+def _profile(depth: int, *, transient_local: bool):
+    """A reliable keep-last QoS profile."""
     from rclpy.qos import (  # noqa: PLC0415
         DurabilityPolicy,
         HistoryPolicy,
@@ -73,19 +73,21 @@ def qos_for(spec: TopicSpec):
         ReliabilityPolicy,
     )
 
-    if spec.latched:
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=1,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=STREAM_DEPTH,
+        depth=depth,
         reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if transient_local
+        else DurabilityPolicy.VOLATILE,
     )
+
+
+def qos_for(spec: TopicSpec):
+    """Return the rclpy QoS profile of a topic (publishers and subscribers use the same)."""
+    if spec.latched:
+        return _profile(1, transient_local=True)
+    return _profile(STREAM_DEPTH, transient_local=False)
 
 
 def live_qos():
@@ -94,19 +96,7 @@ def live_qos():
     Reliable and volatile, depth 1: compatible with a latched publisher (a volatile
     reader matches a transient-local writer) without receiving its history.
     """
-    from rclpy.qos import (  # noqa: PLC0415
-        DurabilityPolicy,
-        HistoryPolicy,
-        QoSProfile,
-        ReliabilityPolicy,
-    )
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE,
-    )
+    return _profile(1, transient_local=False)
 
 
 def message_class(msgtype: str) -> type:

@@ -27,7 +27,7 @@ Two machine settings, both measured on the 2-core benchmark machine
   core a playback running beside it needs.
 * MUMPS's workspace over-allocation ``mumps_mem_percent`` is 5 % instead of IPOPT's
   1000 %: less memory to fault in per factorisation, solve 4.0 s -> 3.5 s (full) and
-  7.0 s -> 6.0 s (k = 21). IPOPT enlarges the workspace by itself if MUMPS asks.
+  6.8 s -> 6.1 s (k = 21). IPOPT enlarges the workspace by itself if MUMPS asks.
 
 The outcome is never assumed: success is ``stats()['success']``, and the last iterate
 is returned either way, marked as failed when the solver did not converge.
