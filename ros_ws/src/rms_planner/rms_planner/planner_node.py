@@ -27,16 +27,16 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rms_msgs.msg import MotionReference as MotionReferenceMsg
 from rms_msgs.msg import PlannerProgress, PlanReport
 from rms_msgs.srv import PlanTrajectory
 from rms_playback import topics
+from rms_playback.node_main import run_node
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
@@ -296,23 +296,14 @@ def result_message(report: PlanReport) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Run the planner node: ``ros2 run rms_planner planner_node [--ros-args ...]``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlannerNode()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RmsError as exc:
-        print(f"planner_node: {exc}", file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node(wait_for_solve=False)
-        rclpy.try_shutdown()
-    return 0
+    return run_node(
+        "planner_node",
+        PlannerNode,
+        executor=lambda: MultiThreadedExecutor(num_threads=4),
+        errors=(RmsError,),
+        args=args,
+        destroy=lambda node: node.destroy_node(wait_for_solve=False),
+    )
 
 
 if __name__ == "__main__":

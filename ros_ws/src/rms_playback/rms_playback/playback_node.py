@@ -21,10 +21,9 @@ import threading
 from pathlib import Path
 
 import numpy as np
-import rclpy
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rms_msgs.msg import PlaybackStats
@@ -34,6 +33,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from rms_playback import topics
 from rms_playback.errors import PlaybackError, RobotDescriptionError, TrajectoryValidationError
+from rms_playback.node_main import run_node
 from rms_playback.robot_model import (
     DEFAULT_JOINT_NAMES,
     HEAD_FRAME,
@@ -421,25 +421,15 @@ class PlaybackNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the playback node until Ctrl-C / SIGTERM (``ros2 run rms_playback playback_node``)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlaybackNode()
-        # Single-threaded on purpose: the 12 ms loop has its own thread, and a
-        # multi-threaded executor in the same process delays it (GIL; see bench_timing).
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (PlaybackError, RobotDescriptionError) as exc:
-        print(f"playback_node: {exc}", file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # Single-threaded on purpose: the 12 ms loop has its own thread, and a
+    # multi-threaded executor in the same process delays it (GIL; see bench_timing).
+    return run_node(
+        "playback_node",
+        PlaybackNode,
+        executor=SingleThreadedExecutor,
+        errors=(PlaybackError, RobotDescriptionError),
+        args=args,
+    )
 
 
 if __name__ == "__main__":

@@ -19,11 +19,12 @@ from pathlib import Path
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from rms_playback import topics
 from rms_playback.errors import RecorderError
+from rms_playback.node_main import run_node
 from rms_playback.recorder import BagRecorder
 
 
@@ -139,23 +140,13 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Record until Ctrl-C / SIGTERM: ``recorder_node --ros-args -p output:=<bag folder>``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RecorderError as exc:
-        print(f"recorder_node: {exc}", file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(
+        "recorder_node",
+        RecorderNode,
+        executor=SingleThreadedExecutor,
+        errors=(RecorderError,),
+        args=args,
+    )
 
 
 if __name__ == "__main__":
