@@ -74,3 +74,27 @@ def test_ci_runs_exactly_the_readme_test_command() -> None:
         if line.strip() and not line.startswith("#") and not line.startswith(("set ", "cd "))
     ]
     assert ci_lines == ["make test"]
+
+
+def test_recorder_node_closes_its_bag_on_sigterm(tmp_path) -> None:
+    """The installed recorder_node's main destroys the node itself: the bag is complete."""
+    import signal
+    import time
+
+    assert ROS2 is not None, "ros2 is not on PATH: run the tests inside env.sh (make test)"
+    bag = tmp_path / "rec"
+    proc = subprocess.Popen(
+        [ROS2, "run", "rms_playback", "recorder_node", "--ros-args", "-p", f"output:={bag}"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    deadline = time.monotonic() + 60.0
+    while not (bag / "rec.mcap").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)  # spinning by now (a signal while starting is a shutdown too)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert (bag / "metadata.yaml").is_file(), out
+    assert f"closed {bag}" in out

@@ -17,7 +17,7 @@ def run_node(
     executor: Callable[[], Executor],
     errors: tuple[type[BaseException], ...],
     args: list[str] | None = None,
-    destroy: Callable[[Node], None] = Node.destroy_node,
+    destroy: Callable[[Node], None] | None = None,
 ) -> int:
     """Create a node, spin it until Ctrl-C / SIGTERM, and always destroy it and shut down.
 
@@ -27,7 +27,8 @@ def run_node(
         executor: creates the executor to spin on.
         errors: exceptions that mean bad input (printed as one line, exit code 1).
         args: command-line arguments for ``rclpy.init``.
-        destroy: how to destroy the node (default ``destroy_node()``).
+        destroy: how to destroy the node (default: its own ``destroy_node()``, so a
+            subclass closes what it holds).
 
     Returns:
         The exit code: 0, or 1 after one of ``errors``.
@@ -44,9 +45,17 @@ def run_node(
     except errors as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 1
+    except Exception:
+        if rclpy.ok():
+            raise
+        # Ctrl-C / SIGTERM arrived while the node was starting (rclpy is shut down, so
+        # creating the executor failed): a shutdown like any other.
     finally:
         if node is not None:
-            destroy(node)
+            if destroy is None:
+                node.destroy_node()
+            else:
+                destroy(node)
         rclpy.try_shutdown()
     return 0
 
