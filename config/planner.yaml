@@ -26,18 +26,19 @@ planner:
       # values joint_a1..joint_a6 (rad), joint_e1 (m) (double array).
       start_configuration: []
       # "full" (one acceleration per 12 ms sample) or "bspline" (cubic B-spline per
-      # axis, thesis section 5.1.1; needs solver "ipopt") (string).
+      # axis, thesis section 5.1.1; needs solver "ipopt" or "auto") (string).
       discretisation: "full"
       # Interior knots per axis for "bspline", >= 1 (thesis: 21) (integer).
       bspline_knots: 21
       # B-spline only: solve with k, then refine to 2k + 1 knots warm-started (bool).
       bspline_refine: false
-      # "ipopt" or "fatrop" (stage-wise, full discretisation only) (string). IPOPT is
-      # faster here end to end (FATROP's setup in CasADi grows with N^2; see bench).
-      solver: "ipopt"
+      # "auto" (riccati for "full", ipopt for "bspline"), "riccati" (IPOPT's algorithm
+      # with a stage-wise Riccati step; full only), "ipopt" (the reference) or "fatrop"
+      # (full only; its setup in CasADi grows with N^2) (string). See bench.
+      solver: "auto"
       # Iteration limit per solve, >= 1 (integer).
       max_iterations: 500
-      # Wall-clock limit of a solve in s, 0 = none; IPOPT only (double).
+      # Wall-clock limit of a solve in s, 0 = none; riccati and ipopt, not fatrop (double).
       max_time_s: 0.0
       # Convergence tolerance (optimality and constraint violation), in (0, 1) (double).
       tolerance: 1.0e-6

@@ -16,7 +16,7 @@ GRAVITY_M_S2 = 9.81
 OBJECTIVE_RTOL = 1e-6
 """Relative agreement of the solver objective and the independent numpy cost."""
 
-SOLVERS = ("ipopt", "fatrop")
+SOLVERS = ("riccati", "ipopt", "fatrop")
 
 
 def lateral_pulse_reference(

@@ -64,8 +64,9 @@ def test_objective_equals_the_independent_numpy_cost(solved, solver: str) -> Non
     assert sum(v for k, v in result.terms.items() if k != "total") == pytest.approx(result.cost)
 
 
-def test_both_solvers_find_the_same_optimum(solved) -> None:
-    a, b = solved["ipopt"], solved["fatrop"]
+@pytest.mark.parametrize("other", ["riccati", "fatrop"])
+def test_the_solvers_find_the_same_optimum(solved, other: str) -> None:
+    a, b = solved["ipopt"], solved[other]
     assert a.cost == pytest.approx(b.cost, rel=1e-3)
     assert np.max(np.abs(a.q - b.q)) < 1e-2
 
@@ -175,9 +176,10 @@ def test_iteration_limit_is_reported_as_failure_with_the_last_iterate(
     assert np.isfinite(result.q).all()
 
 
-def test_ipopt_reports_progress_every_iteration(robot, pulse) -> None:
+@pytest.mark.parametrize("solver", ["riccati", "ipopt"])
+def test_solver_reports_progress_every_iteration(robot, pulse, solver: str) -> None:
     seen = []
-    result = plan(pulse, PlannerOptions(solver="ipopt"), robot=robot, progress=seen.append)
+    result = plan(pulse, PlannerOptions(solver=solver), robot=robot, progress=seen.append)
     assert [p.iteration for p in seen] == list(range(len(seen)))
     assert len(seen) == result.iterations + 1
     assert seen[-1].objective == pytest.approx(result.objective, rel=1e-9)
@@ -220,8 +222,9 @@ def test_fatrop_reports_progress_live_from_its_log(robot, pulse, capfd) -> None:
     assert "stdout still works" in capfd.readouterr().out
 
 
-def test_ipopt_wall_time_limit_is_reported_as_failure(robot, pulse) -> None:
-    result = plan(pulse, PlannerOptions(solver="ipopt", max_time_s=1e-4), robot=robot)
+@pytest.mark.parametrize("solver", ["riccati", "ipopt"])
+def test_wall_time_limit_is_reported_as_failure(robot, pulse, solver: str) -> None:
+    result = plan(pulse, PlannerOptions(solver=solver, max_time_s=1e-4), robot=robot)
     assert not result.success
     assert "WallTime" in result.status or "Time" in result.status, result.status
     assert np.isfinite(result.q).all()

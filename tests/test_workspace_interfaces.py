@@ -67,7 +67,7 @@ def test_plan_trajectory_round_trip_between_two_nodes(rclpy_context: None) -> No
         request.reference.angular_velocity = [Vector3(x=0.0, y=0.0, z=1e-3 * i) for i in range(n)]
         request.options = PlannerOptions(discretisation=PlannerOptions.DISCRETISATION_BSPLINE)
         assert request.options.alpha == 0.3 and request.options.gamma == 0.8
-        assert request.options.solver == "ipopt" and request.options.bspline_knots == 21
+        assert request.options.solver == "auto" and request.options.bspline_knots == 21
 
         future = client.call_async(request)
         done = threading.Event()
@@ -76,7 +76,7 @@ def test_plan_trajectory_round_trip_between_two_nodes(rclpy_context: None) -> No
         response = future.result()
 
         assert response.success
-        assert response.message == "250 samples, solver ipopt"
+        assert response.message == "250 samples, solver auto"
         traj = response.trajectory
         assert traj.header.frame_id == "occupant_head"
         assert list(traj.joint_names) == JOINTS

@@ -40,9 +40,10 @@ uint32 bspline_knots 21
 # warm-started from that optimum, as the thesis does.
 bool bspline_refine
 
-# NLP solver name: "ipopt" or "fatrop" (FATROP: full discretisation only). Empty means
-# the planner's default ("ipopt").
-string solver "ipopt"
+# NLP solver name: "auto" (riccati for the full discretisation, ipopt for the B-spline),
+# "riccati" (stage-structured interior point, full only), "ipopt" (the reference) or
+# "fatrop" (full only). Empty means the node's default (options.solver, "auto").
+string solver "auto"
 # Iteration limit; 0 means the default (from config/planner.yaml).
 uint32 max_iterations
 # Wall-clock limit of the solve, s; 0 means none.

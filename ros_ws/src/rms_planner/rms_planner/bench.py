@@ -3,16 +3,23 @@
 Plans the overtaking manoeuvre at 10 m/s (``bags/overtaking_10mps``) and prints ONE
 JSON line per run:
 
-* case ``overtaking_10mps``: full resolution with each solver, and the k = 21 B-spline
-  (IPOPT; FATROP needs the stage structure), alpha = beta = 0.3, gamma = 0.8 fixed,
+Solvers: ``riccati`` (the default, :mod:`rms_planner.ocp.ipm`), ``ipopt`` (the
+reference) and ``fatrop``, each case with each unless ``--solver`` picks one.
+
+* case ``overtaking_10mps``: full resolution with each solver (each run then repeated as
+  ``overtaking_10mps_cached``: the same plan with the NLP structure and solver cached, as
+  the planner node plans a second request), and the k = 21 B-spline
+  (IPOPT; riccati and FATROP need the stage structure), alpha = beta = 0.3, gamma = 0.8 fixed,
   q0 fixed, warm start from standstill;
 * case ``tuned``: q0, alpha, beta free, gamma = 0.2 (thesis §5.5), full resolution;
 * case ``vestibular``: the vestibular cost (perceived error per head axis over its
   threshold, the filters' states in the OCP), gamma = 0.8, q0 fixed, full resolution, with
-  each solver, and with IPOPT under the per-axis rate bound (``rate_bound: perception``);
+  each solver, and with riccati and IPOPT under the per-axis rate bound
+  (``rate_bound: perception``);
 * cases ``horizon_12s`` / ``horizon_24s`` / ``horizon_48s``: the manoeuvre repeated 1, 2,
   4 times, full resolution (solve time vs horizon);
-* case ``jerk_sweep`` (IPOPT, full, alpha = beta = 0.3, gamma = 0.8, q0 fixed): overtaking
+* case ``jerk_sweep`` (IPOPT, or the first ``--solver``; full, alpha = beta = 0.3,
+  gamma = 0.8, q0 fixed): overtaking
   10 m/s with the jerk limits of ``config/limits.yaml``, twice and half of them, and
   without a jerk limit (held accelerations); overtaking 18 m/s and the landing with and
   without the limit (case names ``jerk_sweep_<manoeuvre>_<factor | none>``). Each line
@@ -29,13 +36,19 @@ JSON line per run:
 Run only with ``--case`` (minutes each):
 
 * case ``country_road``: the two-minute ``country_road_120s`` ride (10 001 samples),
-  full resolution, alpha = beta = 0.3, gamma = 0.8, IPOPT with up to 3000 iterations
-  (FATROP's setup grows with N^2: not run, a line says so);
-* case ``horizon_600s``: the manoeuvre repeated 50 times (10 minutes, 50 001 samples), IPOPT
-  (FATROP's setup grows with N^2: not run, a line says so);
+  full resolution, alpha = beta = 0.3, gamma = 0.8, riccati and IPOPT with up to 3000
+  iterations (FATROP's setup grows with N^2: not run, a line says so);
+* case ``horizon_600s``: the manoeuvre repeated 50 times (10 minutes, 50 001 samples),
+  riccati and IPOPT (FATROP's setup grows with N^2: not run, a line says so);
 * case ``hard``: cases that need many iterations: a sustained braking from 20 m/s at
   6 m/s^2 (:func:`braking_reference`, alpha = beta = 0.3, gamma = 0.8) and the landing at
   higher weights (alpha = beta = 0.9, gamma = 0.5), per solver.
+
+After the runs, one ``agreement`` line per case that riccati and IPOPT both planned:
+``cost_riccati``, ``cost_ipopt``, ``relative_difference``. ``--objective-scale 1000``
+plans every case with that objective scale, so both solvers converge close to the
+optimum and the difference measures whether they reach the same one (at the default
+scale both stop where the tolerance allows, up to ~5e-4 apart on the thesis cost).
 
 Each line holds at least: case, solver, discretisation, n_variables, iterations, status,
 solve_time_s, setup_time_s, peak_rss_mb (the largest resident memory of the process
@@ -58,7 +71,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rms_planner.options import PlannerOptions
+from rms_planner.options import STAGE_SOLVERS, PlannerOptions
 from rms_planner.reference import MotionReference
 
 if TYPE_CHECKING:
@@ -253,6 +266,8 @@ class Run:
         options: the planner options.
         jerk_sweep: a ``jerk_sweep`` run (its line gets the drive-model figures).
         jerk_scale: the factor of the configured jerk limits (None: no jerk limit).
+        cached: plan with the caches of the previous run (the same structure again:
+            its setup time is that of a cached structure and solver).
     """
 
     case: str
@@ -260,31 +275,38 @@ class Run:
     options: PlannerOptions
     jerk_sweep: bool = False
     jerk_scale: float | None = 1.0
+    cached: bool = False
+
+
+BENCH_SOLVERS: tuple[str, ...] = ("riccati", "ipopt", "fatrop")
+"""The solvers each case runs with (``--solver`` picks one)."""
 
 
 def _runs(args: argparse.Namespace, base: MotionReference) -> list[Run]:
-    solvers = [args.solver] if args.solver else ["fatrop", "ipopt"]
+    solvers = list(dict.fromkeys(args.solver)) if args.solver else list(BENCH_SOLVERS)
     discs = [args.discretisation] if args.discretisation else ["full", "bspline"]
     cases = [args.case] if args.case else list(DEFAULT_CASES)
     if args.quick:
         cases = ["overtaking_10mps"]
     runs: list[Run] = []
     unsupported: list[tuple[str, str, str]] = []
-    fixed = {"alpha": 0.3, "beta": 0.3, "gamma": 0.8}
+    fixed: dict[str, object] = {"alpha": 0.3, "beta": 0.3, "gamma": 0.8}
+    if args.objective_scale != 1.0:
+        fixed["objective_scale"] = args.objective_scale
     if "overtaking_10mps" in cases:
         for disc in discs:
             for solver in solvers:
-                if disc == "bspline" and solver == "fatrop":
+                if disc == "bspline" and solver in STAGE_SOLVERS:
                     unsupported.append((base.name, solver, "bspline_k21"))
                     continue
                 opts = PlannerOptions(**fixed, solver=solver, discretisation=disc, bspline_knots=21)
                 runs.append(Run(base.name, base, opts))
+                if disc == "full":  # the same again: setup with the structure cached
+                    runs.append(Run(base.name + "_cached", base, opts, cached=True))
     if "tuned" in cases:
         for solver in solvers:
             opts = PlannerOptions(
-                alpha=0.5,
-                beta=0.5,
-                gamma=0.2,
+                **{**fixed, "alpha": 0.5, "beta": 0.5, "gamma": 0.2},
                 tune_alpha_beta=True,
                 optimise_start=True,
                 solver=solver,
@@ -294,8 +316,12 @@ def _runs(args: argparse.Namespace, base: MotionReference) -> list[Run]:
         for solver in solvers:
             opts = PlannerOptions(**fixed, solver=solver, cost="vestibular")
             runs.append(Run("vestibular", base, opts))
-        if "ipopt" in solvers:
-            opts = PlannerOptions(**fixed, cost="vestibular", rate_bound="perception")
+        for solver in solvers:
+            if solver == "fatrop":
+                continue
+            opts = PlannerOptions(
+                **fixed, solver=solver, cost="vestibular", rate_bound="perception"
+            )
             runs.append(Run("vestibular_axis_rate_bound", base, opts))
     if "horizon" in cases:
         for times in (1, 2, 4):
@@ -316,7 +342,9 @@ def _runs(args: argparse.Namespace, base: MotionReference) -> list[Run]:
             # 500 iterations (the default limit) do not suffice for the braking (576 here).
             opts = PlannerOptions(**fixed, solver=solver, max_iterations=3000)
             runs.append(Run(braking.name, braking, opts))
-            heavy = PlannerOptions(alpha=0.9, beta=0.9, gamma=0.5, solver=solver)
+            heavy = PlannerOptions(
+                **{**fixed, "alpha": 0.9, "beta": 0.9, "gamma": 0.5}, solver=solver
+            )
             runs.append(Run("landing_impact_heavy_weights", landing, heavy))
     if "manoeuvres" in cases:
         for name in MANOEUVRE_CASES:
@@ -333,15 +361,18 @@ def _runs(args: argparse.Namespace, base: MotionReference) -> list[Run]:
             opts = PlannerOptions(**fixed, solver=solver, max_iterations=3000)
             runs.append(Run(ref.name, ref, opts))
     if "jerk_sweep" in cases:
+        # IPOPT unless a solver is named: at the default tolerance the thesis cost stops
+        # early (README, objective_scale) and riccati's 2x-limit plan ends above its 1x one.
+        sweep_solver = solvers[0] if args.solver else "ipopt"
         hard = [shipped_reference(name) for name in JERK_SWEEP_HARD]
         for ref, scales in [(base, JERK_SCALES)] + [(h, (1.0, None)) for h in hard]:
             for scale in scales:
-                opts = PlannerOptions(**fixed, jerk_limit=scale is not None)
+                opts = PlannerOptions(**fixed, jerk_limit=scale is not None, solver=sweep_solver)
                 name = f"jerk_sweep_{ref.name}_{'none' if scale is None else scale}"
                 runs.append(Run(name, ref, opts, jerk_sweep=True, jerk_scale=scale))
     for case, solver, disc in unsupported:
         why = (
-            "unsupported: FATROP needs the stage structure of 'full'"
+            f"unsupported: {solver} needs the stage structure of 'full'"
             if disc != "full"
             else "not run: FATROP's setup in CasADi grows with N^2 (361 s at 4 000 stages; "
             "hours at 50 000)"
@@ -364,9 +395,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = argparse.ArgumentParser(prog="bench", description=__doc__.splitlines()[0])
     parser.add_argument("--case", choices=CASES, help="run only this case")
-    parser.add_argument("--solver", choices=("fatrop", "ipopt"), help="only this solver")
+    parser.add_argument(
+        "--solver",
+        choices=BENCH_SOLVERS,
+        action="append",
+        help="only this solver (repeat for several)",
+    )
     parser.add_argument("--discretisation", choices=("full", "bspline"), help="only this one")
     parser.add_argument("--quick", action="store_true", help="only the overtaking case")
+    parser.add_argument(
+        "--objective-scale",
+        type=float,
+        default=1.0,
+        help="objective_scale of every plan (1e3: solves converged closer to the optimum, "
+        "for comparing the solvers' optima)",
+    )
     args = parser.parse_args(argv)
 
     from rms_planner.planner import clear_caches, plan  # noqa: PLC0415
@@ -375,8 +418,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     robot = load_robot()
     base = shipped_reference()
     ok = True
+    costs: dict[tuple[str, str], dict[str, float]] = {}
     for run in _runs(args, base):
-        clear_caches()  # setup times of a first plan (the compiled library stays cached)
+        if not run.cached:
+            clear_caches()  # setup times of a first plan (the compiled library stays cached)
         planned_for = robot
         if run.jerk_scale is not None and run.jerk_scale != 1.0:
             planned_for = dataclasses.replace(robot, qddd_max=robot.qddd_max * run.jerk_scale)
@@ -392,9 +437,41 @@ def main(argv: Sequence[str] | None = None) -> int:
             line["peak_jerk"] = dict(zip(robot.joint_names, map(float, peak), strict=True))
             line["drive"] = drive_following(result, robot)
         print(json.dumps(line), flush=True)
+        costs.setdefault((run.case, str(line["discretisation"])), {})[result.solver] = float(
+            result.cost
+        )
         # Without a jerk limit the plan breaks the jerk limits on purpose (a comparison).
         ok = ok and (result.success or run.jerk_scale is None)
+    for line in agreement(costs):
+        print(json.dumps(line), flush=True)
     return 0 if ok else 1
+
+
+def agreement(costs: dict[tuple[str, str], dict[str, float]]) -> list[dict[str, object]]:
+    """One line per case planned by ``riccati`` and IPOPT: both costs and their difference.
+
+    Args:
+        costs: (case, discretisation) -> solver -> the plan's cost.
+
+    Returns:
+        Lines with ``case``, ``discretisation``, ``cost_riccati``, ``cost_ipopt`` and
+        ``relative_difference`` (riccati - ipopt) / ipopt.
+    """
+    lines: list[dict[str, object]] = []
+    for (case, disc), by_solver in costs.items():
+        if "riccati" in by_solver and "ipopt" in by_solver:
+            a, b = by_solver["riccati"], by_solver["ipopt"]
+            lines.append(
+                {
+                    "case": case,
+                    "discretisation": disc,
+                    "agreement": True,
+                    "cost_riccati": a,
+                    "cost_ipopt": b,
+                    "relative_difference": (a - b) / abs(b) if b else float("inf"),
+                }
+            )
+    return lines
 
 
 if __name__ == "__main__":

@@ -1,10 +1,13 @@
 """How much memory a solve needs, estimated before anything is allocated.
 
 A long reference makes a large NLP: IPOPT with MUMPS holds the KKT matrix and its
-factors, FATROP its stage matrices, CasADi the expanded functions. Measured here (peak
-resident memory above the process's before the plan, ``bench``'s ``peak_rss_mb``): about
-1-2.7 kB per NLP variable for IPOPT (overtaking 12 / 24 / 48 s, thesis and vestibular
-cost, 28 k to 172 k variables) and 3 kB per variable at 1 M variables (the 600 s ride).
+factors, ``riccati`` its stage blocks (Hessian, Jacobian, Riccati matrices), FATROP its
+stage matrices, CasADi the expanded functions. Measured here (peak resident memory of the
+process during the plan, ``bench``'s ``peak_rss_mb``): about 1-2.7 kB per NLP variable
+for IPOPT (overtaking 12 / 24 / 48 s, thesis and vestibular cost, 28 k to 172 k
+variables) and 2.8 kB per variable at 1.4 M variables (the 600 s ride: 3.9 GB); 2.5 kB
+for ``riccati`` there (3.5 GB, of which about 1 GB is the NLP's construction). One
+estimate serves all solvers.
 :func:`check_memory` refuses a plan whose estimate, at :data:`BYTES_PER_VARIABLE`, exceeds
 the memory the system has available, with a message that says how long a reference fits,
 instead of letting the process be killed half-way.

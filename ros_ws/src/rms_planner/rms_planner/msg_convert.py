@@ -122,7 +122,7 @@ OPTION_PARAMETERS: dict[str, Any] = {
     "discretisation": "full",
     "bspline_knots": 21,
     "bspline_refine": False,
-    "solver": "ipopt",
+    "solver": "auto",
     "max_iterations": 500,
     "max_time_s": 0.0,
     "tolerance": 1e-6,

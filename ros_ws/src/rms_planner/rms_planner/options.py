@@ -23,8 +23,13 @@ if TYPE_CHECKING:
     from rms_planner.reference import MotionReference
     from rms_planner.robot import RobotModel
 
-SOLVERS: tuple[str, ...] = ("fatrop", "ipopt")
-"""NLP solvers the planner can use (both ship with the casadi wheel)."""
+SOLVERS: tuple[str, ...] = ("auto", "riccati", "ipopt", "fatrop")
+"""NLP solvers the planner can use: ``riccati`` (:mod:`rms_planner.ocp.ipm`, this
+package's stage-structured interior point), IPOPT and FATROP (both ship with the casadi
+wheel), or ``auto``: ``riccati`` for the full discretisation, IPOPT for the B-spline."""
+
+STAGE_SOLVERS: tuple[str, ...] = ("riccati", "fatrop")
+"""Solvers that need the stage structure of the full discretisation."""
 
 DISCRETISATIONS: tuple[str, ...] = ("full", "bspline")
 """Discretisations of the joint accelerations."""
@@ -71,15 +76,22 @@ class PlannerOptions:
             k + 2 coefficients per axis, 7 (k + 2) variables (thesis §5.1.1).
         bspline_refine: after solving with k, solve again with 2k + 1 warm-started from
             that optimum (thesis §5.6).
-        solver: ``"ipopt"`` (default) or ``"fatrop"``. FATROP needs the stage structure
-            of the full discretisation; the B-spline problem is solved with IPOPT only.
-            IPOPT is the default because it is faster here end to end (overtaking 10 m/s,
-            full, bounded jerk: about 4 s solve + 0.1 s setup against 5.4 s + 14 s for
-            FATROP, whose setup grows with N^2 in CasADi's interface; see ``bench``).
+        solver: ``"auto"`` (default: ``"riccati"`` for the full discretisation,
+            ``"ipopt"`` for the B-spline), ``"riccati"``, ``"ipopt"`` or ``"fatrop"``.
+            ``riccati`` and FATROP need the stage structure of the full discretisation.
+            ``riccati`` is IPOPT's algorithm with the Newton step solved by a Riccati
+            recursion (:mod:`rms_planner.ocp.ipm`); it reaches IPOPT's optimum in a
+            fraction of the time (overtaking 10 m/s, full, bounded jerk: about 1 s against
+            3.8 s; see ``bench``). IPOPT stays the reference and the B-spline's solver.
         max_iterations: iteration limit of the solver (per solve).
         max_time_s: wall-clock limit of a solve, s, or None. IPOPT honours it
             (``max_wall_time``); FATROP has no time limit, so it is refused with FATROP.
         tolerance: convergence tolerance (optimality and constraint violation).
+        objective_scale: the objective is multiplied by this inside the solver (IPOPT's
+            ``obj_scaling_factor``; ``riccati`` likewise; not FATROP). The thesis cost
+            is small (1e-5 .. 1e-3), so at the default 1 the tolerance stops the solve
+            well before the optimum; 1e3 converges further (overtaking: cost 2.7e-5 at 1,
+            8.5e-6 at 1e3, in 3x the iterations).
         warm_start: ``"zero"`` (standing at the start pose), ``"online"`` (the online
             planner's solution) or ``"supplied"`` (``warm_start_trajectory``).
         warm_start_trajectory: (q, qd, qdd), each (N, 7), for ``"supplied"``.
@@ -115,10 +127,11 @@ class PlannerOptions:
     discretisation: Literal["full", "bspline"] = "full"
     bspline_knots: int = 21
     bspline_refine: bool = False
-    solver: str = "ipopt"
+    solver: str = "auto"
     max_iterations: int = 500
     max_time_s: float | None = None
     tolerance: float = 1e-6
+    objective_scale: float = 1.0
     warm_start: Literal["zero", "online", "supplied"] = "zero"
     warm_start_trajectory: Trajectory | None = None
     warm_start_provider: WarmStartProvider | None = None
@@ -140,13 +153,21 @@ def _weight(name: str, value: object) -> None:
         raise OptionsError(msg)
 
 
+def resolved_solver(options: PlannerOptions) -> str:
+    """The solver a plan runs: ``options.solver``, with ``auto`` resolved by discretisation."""
+    if options.solver != "auto":
+        return str(options.solver)
+    return "riccati" if options.discretisation == "full" else "ipopt"
+
+
 def validate_options(
     options: PlannerOptions, robot: RobotModel, *, n_samples: int | None = None
 ) -> None:
     """Check planner options against the robot, one error per rule, in a fixed order.
 
     Order: alpha, beta, gamma, discretisation, bspline_knots, solver (and its fit with
-    the discretisation), max_iterations, max_time_s, tolerance, start_configuration
+    the discretisation), max_iterations, max_time_s, tolerance, objective_scale (and its
+    fit with the solver), start_configuration
     (length, finite, within limits), warm_start, warm_start_trajectory, cost (and its
     fit with tune_alpha_beta), jerk_limit, rate_bound, perception_set (a known set), delay_window_s
     (positive, shorter than the reference).
@@ -177,10 +198,10 @@ def validate_options(
     if options.solver not in SOLVERS:
         msg = f"solver: unknown solver {options.solver!r}; expected one of {SOLVERS}"
         raise OptionsError(msg)
-    if options.solver == "fatrop" and options.discretisation == "bspline":
+    if options.solver in STAGE_SOLVERS and options.discretisation == "bspline":
         msg = (
-            "solver: 'fatrop' needs the stage-wise structure of the full discretisation; "
-            "use solver='ipopt' with discretisation='bspline'"
+            f"solver: {options.solver!r} needs the stage-wise structure of the full "
+            "discretisation; use solver='ipopt' (or 'auto') with discretisation='bspline'"
         )
         raise OptionsError(msg)
     iters = options.max_iterations
@@ -201,6 +222,16 @@ def validate_options(
     tol = float(options.tolerance)
     if not (math.isfinite(tol) and 0.0 < tol < 1.0):
         msg = f"tolerance: need a value in (0, 1), got {tol}"
+        raise OptionsError(msg)
+    scale = float(options.objective_scale)
+    if not (math.isfinite(scale) and scale > 0.0):
+        msg = f"objective_scale: need a positive finite factor, got {scale}"
+        raise OptionsError(msg)
+    if scale != 1.0 and options.solver == "fatrop":
+        msg = (
+            "objective_scale: FATROP (through CasADi) has no objective scaling; use "
+            "solver='riccati' or 'ipopt'"
+        )
         raise OptionsError(msg)
     start_configuration(options, robot)
     if options.warm_start not in WARM_STARTS:
@@ -345,6 +376,7 @@ __all__ = [
     "DISCRETISATIONS",
     "RATE_BOUNDS",
     "SOLVERS",
+    "STAGE_SOLVERS",
     "TUNED_WEIGHT_MIN",
     "WARM_STARTS",
     "PlannerOptions",
@@ -352,6 +384,7 @@ __all__ = [
     "WarmStartProvider",
     "check_trajectory",
     "perception_parameters",
+    "resolved_solver",
     "start_configuration",
     "validate_options",
 ]

@@ -44,6 +44,7 @@ from rms_planner.options import (
     Trajectory,
     check_trajectory,
     perception_parameters,
+    resolved_solver,
     start_configuration,
     validate_options,
 )
@@ -364,7 +365,8 @@ def plan(
         reference: the motion reference (validated: 12 ms, N >= 2, finite).
         options: planner options (validated against the robot before anything runs).
         robot: the robot model; None loads the configured one.
-        progress: called with solver progress (IPOPT: every iteration; FATROP: once).
+        progress: called with solver progress (riccati, IPOPT: every iteration; FATROP:
+            per iteration from its log).
 
     Returns:
         The plan. A solve that did not converge is returned with ``success=False``, its
@@ -383,13 +385,14 @@ def plan(
     setup_time = problem.setup_time_s
     outcome = solve_nlp(
         nlp,
-        options.solver,
+        resolved_solver(options),
         nlp.pack(warm, options.alpha, options.beta),
         max_iterations=options.max_iterations,
         tolerance=options.tolerance,
         max_time_s=options.max_time_s,
         progress=progress,
         warm=options.warm_start != "zero",
+        objective_scale=options.objective_scale,
     )
     setup_time += outcome.setup_time_s
     solve_time = outcome.solve_time_s
@@ -414,13 +417,14 @@ def plan(
         setup_time += time.perf_counter() - t_setup
         outcome = solve_nlp(
             nlp,
-            options.solver,
+            resolved_solver(options),
             nlp.pack((q_c, qd_c, qdd_c), a_c, b_c),
             max_iterations=options.max_iterations,
             tolerance=options.tolerance,
             max_time_s=options.max_time_s,
             progress=progress,
             warm=True,
+            objective_scale=options.objective_scale,
         )
         setup_time += outcome.setup_time_s
         solve_time += outcome.solve_time_s
@@ -543,7 +547,7 @@ def evaluate_plan(
         n_variables=int(nlp.n_free),
         n_nlp_variables=int(nlp.n_variables),
         discretisation=nlp.label,
-        solver=options.solver,
+        solver=resolved_solver(options),
         verification=report,
         rms_specific_force=rms_f,
         rms_angular_velocity=rms_w,

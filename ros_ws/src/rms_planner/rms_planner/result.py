@@ -59,7 +59,7 @@ class PlanResult:
             bspline: 7 (k + 2) coefficients (+ q0, alpha, beta when free)).
         n_nlp_variables: variables of the NLP handed to the solver.
         discretisation: ``"full"`` or ``"bspline_k<k>"``.
-        solver: ``"fatrop"`` or ``"ipopt"``.
+        solver: the solver that ran: ``"riccati"``, ``"ipopt"`` or ``"fatrop"``.
         verification: the independent limit check.
         rms_specific_force: (3,) RMS of reference - perceived specific force, m/s^2.
         rms_angular_velocity: (3,) RMS of filtered reference - perceived rate, rad/s.

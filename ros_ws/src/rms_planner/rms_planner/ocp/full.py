@@ -478,6 +478,7 @@ def build_full(
         rate_rows=rate_rows_arr,
         rate_stages=np.arange(1, n, dtype=int),
         n_samples=n,
+        stage_sizes=(nx, nz) if control_basis is None else None,
     )
     return with_data(nlp, data)
 

@@ -104,6 +104,8 @@ class Nlp:
         rate_stages: the stage of each row of ``rate_rows``.
         n_samples: N.
         p_value: the parameter values (stage data, column-major 12 x N).
+        stage_sizes: (nx, nz), the states and variables of one stage, when the variables
+            are ordered stage by stage (``full``), else None.
     """
 
     x: ca.MX
@@ -129,6 +131,7 @@ class Nlp:
     rate_stages: NDArray[np.int_]
     n_samples: int
     p_value: NDArray[np.float64] | None = None
+    stage_sizes: tuple[int, int] | None = None
 
     @property
     def n_variables(self) -> int:

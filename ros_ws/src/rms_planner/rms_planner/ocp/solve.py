@@ -1,4 +1,11 @@
-"""Running IPOPT or FATROP on an :class:`~rms_planner.ocp.problem.Nlp`.
+"""Running the planner's solvers on an :class:`~rms_planner.ocp.problem.Nlp`.
+
+* **riccati** (:mod:`rms_planner.ocp.ipm`): IPOPT's interior-point algorithm with the
+  Newton step solved stage by stage (a Riccati recursion in C), on the same derivative
+  functions IPOPT gets. Its stage structure (:class:`~rms_planner.ocp.stage_structure.
+  StageStructure`, index maps and evaluation buffers) is built once per NLP structure
+  and cached like the other solvers; numpy's BLAS is held to one thread during the
+  solve (its small dense blocks ran 4x slower with a second, spinning thread).
 
 * **IPOPT** gets the NLP's own derivative functions (``grad_f``, ``jac_g``, ``hess_lag``:
   the exact Hessian assembled from the compiled one-stage Hessians), MUMPS, and an
@@ -288,9 +295,13 @@ def _stdout_lines(on_line: Callable[[str], None]) -> Iterator[None]:
             reader.join(timeout=5.0)
 
 
+_STAGE_STRUCTURES: dict[int, tuple[ca.Function, object]] = {}
+
+
 def clear_solver_cache() -> None:
     """Forget the cached solver objects."""
     _SOLVERS.clear()
+    _STAGE_STRUCTURES.clear()
 
 
 def _create(
@@ -302,6 +313,7 @@ def _create(
     max_time_s: float | None,
     warm: bool,
     verbose: bool,
+    objective_scale: float = 1.0,
 ) -> tuple[ca.Function, _IterationCallback | None]:
     problem = {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}
     opts: dict[str, object] = {"print_time": False}
@@ -325,6 +337,8 @@ def _create(
             ipopt["mumps_pivot_order"] = 0
         if max_time_s is not None:
             ipopt["max_wall_time"] = float(max_time_s)
+        if objective_scale != 1.0:
+            ipopt["obj_scaling_factor"] = float(objective_scale)
         opts.update(
             {
                 "grad_f": nlp.grad_f,
@@ -337,6 +351,9 @@ def _create(
             }
         )
     elif solver == "fatrop":
+        if objective_scale != 1.0:
+            msg = "solver: fatrop (through CasADi) has no objective scaling"
+            raise SolverError(msg)
         if not nlp.stage_structure:
             msg = f"solver: fatrop needs a stage-structured problem, {nlp.label} is not"
             raise SolverError(msg)
@@ -372,19 +389,22 @@ def solve_nlp(
     max_time_s: float | None = None,
     progress: Callable[[ProgressInfo], None] | None = None,
     warm: bool = False,
+    objective_scale: float = 1.0,
 ) -> SolveOutcome:
-    """Solve the NLP from ``x0`` with IPOPT or FATROP.
+    """Solve the NLP from ``x0`` with the stage-structured interior point, IPOPT or FATROP.
 
     Args:
         nlp: the problem.
-        solver: ``"ipopt"`` or ``"fatrop"``.
+        solver: ``"riccati"``, ``"ipopt"`` or ``"fatrop"``.
         x0: initial guess (clipped into the variable bounds).
         max_iterations: iteration limit.
         tolerance: convergence tolerance.
-        max_time_s: wall-time limit (IPOPT only), or None.
-        progress: called per iteration (IPOPT: callback; FATROP: parsed from its log).
+        max_time_s: wall-time limit (riccati, IPOPT), or None.
+        progress: called per iteration (riccati, IPOPT: callback; FATROP: parsed from
+            its log).
         warm: ``x0`` is a good guess (a supplied, online or coarser solution): start
             with a small barrier parameter.
+        objective_scale: factor on the objective inside the solver (not FATROP).
 
     Returns:
         The outcome with the last iterate.
@@ -399,6 +419,17 @@ def solve_nlp(
         if progress is not None:
             progress(info)
 
+    if solver == "riccati":
+        return _solve_riccati(
+            nlp,
+            x0,
+            max_iterations=max_iterations,
+            tolerance=tolerance,
+            max_time_s=max_time_s,
+            progress=progress,
+            warm=warm,
+            objective_scale=objective_scale,
+        )
     t0 = time.perf_counter()
     single_threaded_blas()
     live_fatrop = solver == "fatrop" and progress is not None
@@ -410,6 +441,7 @@ def solve_nlp(
         max_time_s,
         warm,
         live_fatrop,
+        float(objective_scale),
     )
     cached = _SOLVERS.get(key)
     if cached is not None and cached[0] is nlp.hess_lag:
@@ -423,6 +455,7 @@ def solve_nlp(
             max_time_s=max_time_s,
             warm=warm,
             verbose=live_fatrop,
+            objective_scale=objective_scale,
         )
         _SOLVERS[key] = (nlp.hess_lag, s, callback)
         while len(_SOLVERS) > _MAX_CACHED_SOLVERS:
@@ -479,6 +512,54 @@ def solve_nlp(
         evaluation_time_s=evaluation_time(stats),
         objective_evaluations=int(stats.get("n_call_nlp_f", 0)),  # type: ignore[call-overload]
     )
+
+
+def _solve_riccati(
+    nlp: Nlp,
+    x0: NDArray[np.float64],
+    *,
+    max_iterations: int,
+    tolerance: float,
+    max_time_s: float | None,
+    progress: Callable[[ProgressInfo], None] | None,
+    warm: bool,
+    objective_scale: float,
+) -> SolveOutcome:
+    """The ``riccati`` solver (module docstring); same arguments as :func:`solve_nlp`."""
+    from threadpoolctl import threadpool_limits  # noqa: PLC0415
+
+    from rms_planner.ocp import riccati_c  # noqa: PLC0415
+    from rms_planner.ocp.ipm import IpmSettings, solve_ipm  # noqa: PLC0415
+    from rms_planner.ocp.stage_structure import StageStructure  # noqa: PLC0415
+
+    t0 = time.perf_counter()
+    if nlp.stage_sizes is None or not nlp.stage_structure:
+        msg = (
+            "solver: 'riccati' needs the stage structure of the full discretisation; "
+            f"{nlp.label} has none"
+        )
+        raise SolverError(msg)
+    hit = _STAGE_STRUCTURES.get(id(nlp.hess_lag))
+    if hit is not None and hit[0] is nlp.hess_lag:
+        structure = hit[1]
+    else:
+        riccati_c.library()  # compiled (or loaded from the cache) before the solve
+        structure = StageStructure(nlp, *nlp.stage_sizes)
+        _STAGE_STRUCTURES[id(nlp.hess_lag)] = (nlp.hess_lag, structure)
+        while len(_STAGE_STRUCTURES) > _MAX_CACHED_SOLVERS:
+            _STAGE_STRUCTURES.pop(next(iter(_STAGE_STRUCTURES)))
+    assert isinstance(structure, StageStructure)
+    settings = IpmSettings(
+        tol=float(tolerance),
+        max_iterations=int(max_iterations),
+        max_time_s=max_time_s,
+        mu_init=float(WARM_START_IPOPT["mu_init"]) if warm else 0.1,  # type: ignore[arg-type]
+        bound_push=float(WARM_START_IPOPT["bound_push"]) if warm else 1e-2,  # type: ignore[arg-type]
+        objective_scale=float(objective_scale),
+    )
+    setup = time.perf_counter() - t0
+    with threadpool_limits(limits=1, user_api="blas"):
+        return solve_ipm(nlp, structure, x0, settings, progress=progress, setup_time_s=setup)
 
 
 def evaluation_time(stats: dict[str, object]) -> float:

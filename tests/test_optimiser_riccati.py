@@ -1,0 +1,197 @@
+"""The stage-structured solver ``riccati``: its linear algebra against dense solves written
+here independently (scipy.sparse KKT systems), its index maps against the NLP's own sparse
+derivatives, and its optimum against IPOPT's on the same NLP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse
+import scipy.sparse.linalg
+from _optimiser_helpers import lateral_pulse_reference, real_robot
+from rms_planner.errors import SolverError
+from rms_planner.ocp import riccati_c, stage_qp
+from rms_planner.ocp.solve import solve_nlp
+from rms_planner.ocp.stage_structure import StageStructure
+from rms_planner.options import PlannerOptions, resolved_solver
+from rms_planner.planner import build_problem, plan
+
+DT = 0.012
+NX, NU = 21, 7
+NZ = NX + NU
+
+
+def _integrator() -> np.ndarray:
+    """[A B] of the bounded-jerk stage (q, qd, a; jerk), built from the formulas."""
+    i7 = np.eye(7)
+    a = np.block(
+        [
+            [i7, DT * i7, DT**2 / 2 * i7],
+            [0 * i7, i7, DT * i7],
+            [0 * i7, 0 * i7, i7],
+        ]
+    )
+    b = np.vstack([DT**3 / 6 * i7, DT**2 / 2 * i7, DT * i7])
+    return np.hstack([a, b])
+
+
+def _random_qp(n: int, *, free_start: bool, seed: int = 0) -> stage_qp.StageQp:
+    rng = np.random.default_rng(seed)
+    m = rng.standard_normal((n, NZ, NZ)) * 0.1
+    H = np.einsum("kij,klj->kil", m, m) + 0.05 * np.eye(NZ)
+    start = np.eye(NZ)[7:21] if free_start else np.eye(NZ)[:21]
+    return stage_qp.StageQp(
+        H=H,
+        h=rng.standard_normal((n, NZ)),
+        AB=np.repeat(_integrator()[None], n - 1, axis=0),
+        c=rng.standard_normal((n - 1, NX)) * 1e-3,
+        G={0: start, n - 1: np.eye(NZ)[7:21]},
+        d={0: rng.standard_normal(start.shape[0]) * 0.1, n - 1: np.zeros(14)},
+    )
+
+
+def _dense(qp: stage_qp.StageQp) -> tuple[np.ndarray, np.ndarray]:
+    """The same QP as one sparse KKT system: (z (n, nz), gap multipliers (n - 1, nx))."""
+    n = qp.n
+    n_var = (n - 1) * NZ + NX
+    hess = scipy.sparse.block_diag([qp.H[k] for k in range(n - 1)] + [qp.H[-1][:NX, :NX]])
+    rows, rhs = [], []
+    for k in range(n - 1):  # A x + B u - x_k+1 = -c
+        r = scipy.sparse.lil_matrix((NX, n_var))
+        r[:, k * NZ : (k + 1) * NZ] = qp.AB[k]
+        r[:, (k + 1) * NZ : (k + 1) * NZ + NX] = -np.eye(NX)
+        rows.append(r)
+        rhs.append(-qp.c[k])
+    for k, g in qp.G.items():
+        r = scipy.sparse.lil_matrix((g.shape[0], n_var))
+        width = NZ if k < n - 1 else NX
+        r[:, k * NZ : k * NZ + width] = g[:, :width]
+        rows.append(r)
+        rhs.append(qp.d[k])
+    cons = scipy.sparse.vstack(rows).tocsr()
+    kkt = scipy.sparse.bmat([[hess, cons.T], [cons, None]]).tocsc()
+    grad = np.concatenate([qp.h[k] for k in range(n - 1)] + [qp.h[-1][:NX]])
+    sol = scipy.sparse.linalg.spsolve(kkt, np.concatenate([-grad, *rhs]))
+    z = np.zeros((n, NZ))
+    z.reshape(-1)[:n_var] = sol[:n_var]
+    return z, sol[n_var : n_var + (n - 1) * NX].reshape(n - 1, NX)
+
+
+@pytest.mark.parametrize("n", [3, 5, 60])
+@pytest.mark.parametrize("free_start", [False, True])
+def test_stage_qp_equals_the_dense_kkt_solution(n: int, free_start: bool) -> None:
+    qp = _random_qp(n, free_start=free_start)
+    sol = stage_qp.solve(qp)
+    z, lam = _dense(qp)
+    assert np.max(np.abs(sol.z - z)) < 1e-8 * max(1.0, np.abs(z).max())
+    assert np.max(np.abs(sol.lam - lam)) < 1e-7 * max(1.0, np.abs(lam).max())
+    assert stage_qp.residual(qp, sol) < 1e-8
+
+
+def test_riccati_recursion_names_the_stage_that_is_not_convex() -> None:
+    qp = _random_qp(40, free_start=False)
+    H = qp.H[1:30].copy()
+    H[17, NX:, NX:] -= 50.0 * np.eye(NU)
+    failed, *_ = riccati_c.backward(
+        H, qp.h[1:30], qp.AB[1:30].copy(), qp.c[1:30].copy(), P_end=np.eye(NX), p_end=np.zeros(NX)
+    )
+    assert failed == 17
+
+
+def test_stage_qp_refuses_a_hessian_that_needs_regularising() -> None:
+    qp = _random_qp(60, free_start=False)
+    qp.H[30] -= 20.0 * np.eye(NZ)
+    with pytest.raises(stage_qp.NotConvex):
+        stage_qp.solve(qp)
+    qp.H[30] += 40.0 * np.eye(NZ)  # convex again: solved
+    assert stage_qp.residual(qp, stage_qp.solve(qp)) < 1e-8
+
+
+def test_inertia_of_dense_blocks() -> None:
+    ok = stage_qp._inertia_ok
+    assert ok(np.diag([1.0, 2.0, -1.0]), 2)
+    assert not ok(np.diag([1.0, 2.0, -1.0]), 3)
+    assert not ok(np.diag([1.0, 0.0, -1.0]), 1)
+    saddle = np.array([[0.0, 1.0], [1.0, 0.0]])  # eigenvalues +1, -1 (a 2x2 pivot)
+    assert ok(saddle, 1)
+    assert not ok(-np.eye(2), 1)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return real_robot()
+
+
+@pytest.fixture(scope="module")
+def pulse():
+    return lateral_pulse_reference(1.2, peak_lateral_m_s2=1.0, peak_yaw_rad_s=0.25)
+
+
+def test_stage_blocks_reproduce_the_nlps_sparse_derivatives(robot, pulse) -> None:
+    problem = build_problem(pulse, PlannerOptions(alpha=0.3, beta=0.3), robot=robot)
+    nlp = problem.nlp
+    st = StageStructure(nlp, *nlp.stage_sizes)
+    rng = np.random.default_rng(3)
+    x = nlp.pack(problem.initial_guess, 0.3, 0.3) + 1e-3 * rng.standard_normal(nlp.n_variables)
+    blocks = st.evaluate(x, nlp.p_value)
+    v = rng.standard_normal(nlp.n_variables)
+    jv = np.asarray(nlp.jac_g(x, nlp.p_value)[1] @ v).reshape(-1)
+    vz = st.stage_view(v)
+    gap = -np.einsum("kij,kj->ki", blocks.AB, vz[:-1]) + vz[1:, :NX]
+    assert np.allclose(jv[st.gap_rows], gap, atol=1e-12)
+    assert np.allclose(jv[st.eq_rows], np.einsum("ij,ij->i", blocks.g_eq, vz[st.eq_stage]))
+    assert np.allclose(jv[st.in_rows], np.einsum("ij,ij->i", blocks.j_in, vz[st.in_stage]))
+    lam = rng.standard_normal(nlp.n_constraints)
+    hess = nlp.hess_lag(x, nlp.p_value, 1.0, lam)
+    full = scipy.sparse.csc_matrix(hess.sparse())
+    full = full + scipy.sparse.triu(full, 1).T
+    hv = full @ v
+    H = st.hessian(x, nlp.p_value, lam)
+    assert np.allclose(st.flat(np.einsum("kij,kj->ki", H, vz)), hv, rtol=1e-10, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {},
+        {"tune_alpha_beta": True, "optimise_start": True, "alpha": 0.5, "beta": 0.5},
+        {"jerk_limit": False},
+    ],
+    ids=["fixed", "tuned_free_start", "held_acceleration"],
+)
+def test_same_optimum_as_ipopt_when_both_converge(robot, pulse, extra: dict) -> None:
+    """With the objective scaled (both converge close to the optimum) the costs agree to 1e-6."""
+    options = {"alpha": 0.3, "beta": 0.3, "gamma": 0.8, "objective_scale": 1e3, **extra}
+    a = plan(pulse, PlannerOptions(solver="riccati", **options), robot=robot)
+    b = plan(pulse, PlannerOptions(solver="ipopt", **options), robot=robot)
+    assert a.solver_success and b.solver_success, (a.status, b.status)
+    # held accelerations break the jerk limits by design (reported, not played)
+    assert a.success == b.success == bool(extra.get("jerk_limit", True))
+    assert a.solver == "riccati" and b.solver == "ipopt"
+    assert a.cost == pytest.approx(b.cost, rel=1e-6)
+
+
+def test_vestibular_cost_same_optimum_as_ipopt(robot, pulse) -> None:
+    options = {"alpha": 0.3, "beta": 0.3, "gamma": 0.8, "cost": "vestibular"}
+    a = plan(pulse, PlannerOptions(solver="riccati", **options), robot=robot)
+    b = plan(pulse, PlannerOptions(solver="ipopt", **options), robot=robot)
+    assert a.success and b.success
+    assert a.cost == pytest.approx(b.cost, rel=1e-6)
+
+
+def test_auto_is_riccati_for_full_and_ipopt_for_the_bspline(robot, pulse) -> None:
+    assert resolved_solver(PlannerOptions()) == "riccati"
+    assert resolved_solver(PlannerOptions(discretisation="bspline")) == "ipopt"
+    assert resolved_solver(PlannerOptions(solver="fatrop")) == "fatrop"
+    result = plan(pulse, PlannerOptions(), robot=robot)
+    assert result.solver == "riccati" and result.success
+
+
+def test_riccati_refuses_a_problem_without_the_stage_structure(robot, pulse) -> None:
+    problem = build_problem(
+        pulse, PlannerOptions(discretisation="bspline", bspline_knots=5), robot=robot
+    )
+    nlp = problem.nlp
+    x0 = nlp.pack(problem.initial_guess, 0.3, 0.3)
+    with pytest.raises(SolverError, match="'riccati' needs the stage structure"):
+        solve_nlp(nlp, "riccati", x0, max_iterations=10, tolerance=1e-6)
