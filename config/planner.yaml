@@ -32,7 +32,7 @@ planner:
       bspline_knots: 21
       # B-spline only: solve with k, then refine to 2k + 1 knots warm-started (bool).
       bspline_refine: false
-      # "auto" (riccati for "full", ipopt for "bspline"), "riccati" (IPOPT's algorithm
+      # "auto" (riccati for "full" where gcc is found, else ipopt), "riccati" (IPOPT's algorithm
       # with a stage-wise Riccati step; full only), "ipopt" (the reference) or "fatrop"
       # (full only; its setup in CasADi grows with N^2) (string). See bench.
       solver: "auto"

@@ -179,8 +179,11 @@ def test_vestibular_cost_same_optimum_as_ipopt(robot, pulse) -> None:
     assert a.cost == pytest.approx(b.cost, rel=1e-6)
 
 
-def test_auto_is_riccati_for_full_and_ipopt_for_the_bspline(robot, pulse) -> None:
+def test_auto_is_riccati_for_full_and_ipopt_for_the_bspline(robot, pulse, monkeypatch) -> None:
     assert resolved_solver(PlannerOptions()) == "riccati"
+    with monkeypatch.context() as m:  # riccati's recursion needs a compiler
+        m.setattr("shutil.which", lambda _name: None)
+        assert resolved_solver(PlannerOptions()) == "ipopt"
     assert resolved_solver(PlannerOptions(discretisation="bspline")) == "ipopt"
     assert resolved_solver(PlannerOptions(solver="fatrop")) == "fatrop"
     result = plan(pulse, PlannerOptions(), robot=robot)

@@ -8,6 +8,7 @@ problem is built or any solver runs.
 from __future__ import annotations
 
 import math
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
@@ -26,7 +27,8 @@ if TYPE_CHECKING:
 SOLVERS: tuple[str, ...] = ("auto", "riccati", "ipopt", "fatrop")
 """NLP solvers the planner can use: ``riccati`` (:mod:`rms_planner.ocp.ipm`, this
 package's stage-structured interior point), IPOPT and FATROP (both ship with the casadi
-wheel), or ``auto``: ``riccati`` for the full discretisation, IPOPT for the B-spline."""
+wheel), or ``auto``: ``riccati`` for the full discretisation, IPOPT for the B-spline (and
+where no C compiler is found: :func:`resolved_solver`)."""
 
 STAGE_SOLVERS: tuple[str, ...] = ("riccati", "fatrop")
 """Solvers that need the stage structure of the full discretisation."""
@@ -77,7 +79,8 @@ class PlannerOptions:
         bspline_refine: after solving with k, solve again with 2k + 1 warm-started from
             that optimum (thesis §5.6).
         solver: ``"auto"`` (default: ``"riccati"`` for the full discretisation,
-            ``"ipopt"`` for the B-spline), ``"riccati"``, ``"ipopt"`` or ``"fatrop"``.
+            ``"ipopt"`` for the B-spline or without a C compiler), ``"riccati"``,
+            ``"ipopt"`` or ``"fatrop"``.
             ``riccati`` and FATROP need the stage structure of the full discretisation.
             ``riccati`` is IPOPT's algorithm with the Newton step solved by a Riccati
             recursion (:mod:`rms_planner.ocp.ipm`); it reaches IPOPT's optimum in a
@@ -154,10 +157,16 @@ def _weight(name: str, value: object) -> None:
 
 
 def resolved_solver(options: PlannerOptions) -> str:
-    """The solver a plan runs: ``options.solver``, with ``auto`` resolved by discretisation."""
+    """The solver a plan runs: ``options.solver``, with ``auto`` resolved.
+
+    ``auto`` is ``riccati`` for the full discretisation when a C compiler is on PATH
+    (its recursion is compiled on first use), else ``ipopt``; a plan reports the solver
+    that ran (``PlanResult.solver``).
+    """
     if options.solver != "auto":
         return str(options.solver)
-    return "riccati" if options.discretisation == "full" else "ipopt"
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    return "riccati" if options.discretisation == "full" and compiler else "ipopt"
 
 
 def validate_options(
