@@ -75,6 +75,7 @@ KAPPA_W_MINUS = 1.0 / 3.0
 COMPL_INF_TOL = 1e-4
 DUAL_INF_TOL = 1.0
 MULT_INIT_MAX = 1e3
+ALPHA_FLOOR = 1e-16
 
 
 @dataclass(frozen=True)
@@ -491,6 +492,9 @@ def solve_ipm(
             )
         else:
             alpha_min = ALPHA_MIN_FRAC * GAMMA_THETA
+        # IPOPT's alpha_min is 0 on a feasible iterate (theta = 0): a floor so that a line
+        # search that finds nothing ends (Line_Search_Failed) instead of halving forever
+        alpha_min = max(alpha_min, ALPHA_FLOOR * alpha_max)
         alpha = alpha_max
         accepted = False
         while alpha >= alpha_min or alpha == alpha_max:
