@@ -8,7 +8,6 @@ problem is built or any solver runs.
 from __future__ import annotations
 
 import math
-import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
@@ -165,8 +164,9 @@ def resolved_solver(options: PlannerOptions) -> str:
     """
     if options.solver != "auto":
         return str(options.solver)
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    return "riccati" if options.discretisation == "full" and compiler else "ipopt"
+    from rms_planner.ocp.stage import c_compiler  # noqa: PLC0415
+
+    return "riccati" if options.discretisation == "full" and c_compiler() else "ipopt"
 
 
 def validate_options(

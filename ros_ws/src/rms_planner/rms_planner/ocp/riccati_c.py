@@ -29,16 +29,12 @@ inertia test of the interior point).
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rms_planner.errors import SolverError
+from rms_planner.ocp.stage import compiled_library
 
 SOURCE = r"""
 #include <math.h>
@@ -262,35 +258,9 @@ def library() -> ctypes.CDLL:
     global _LIB  # noqa: PLW0603
     if _LIB is not None:
         return _LIB
-    from rms_planner.ocp.stage import cache_dir  # noqa: PLC0415
-
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        msg = "solver: 'riccati' needs a C compiler (gcc or cc) on PATH; use solver='ipopt'"
-        raise SolverError(msg)
-    flags = COMPILER_FLAGS
-    digest = hashlib.sha256((SOURCE + " ".join(flags)).encode()).hexdigest()[:20]
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    target = folder / f"rms_riccati_{digest}.so"
-    if not target.is_file():
-        source = folder / f".rms_riccati_{digest}.{os.getpid()}.c"
-        partial = folder / f".{target.name}.{os.getpid()}.partial"
-        source.write_text(SOURCE)
-        proc = subprocess.run(  # noqa: S603
-            [compiler, *flags, str(source), "-o", str(partial), "-lm"],
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        source.unlink(missing_ok=True)
-        if proc.returncode != 0:
-            partial.unlink(missing_ok=True)
-            msg = f"solver: compiling the Riccati recursion with {compiler} failed: "
-            msg += proc.stderr[-2000:]
-            raise SolverError(msg)
-        os.replace(partial, target)
-    lib = ctypes.CDLL(str(Path(target)))
+    lib = ctypes.CDLL(
+        str(compiled_library(SOURCE, "rms_riccati", COMPILER_FLAGS, "solver: 'riccati'"))
+    )
     lib.rms_riccati_backward.restype = ctypes.c_int
     lib.rms_riccati_backward.argtypes = [ctypes.c_int] * 3 + [_D] * 9 + [_I]
     lib.rms_add_outer.restype = None

@@ -354,37 +354,68 @@ def cache_dir() -> Path:
     return base
 
 
-def _compile(functions: list[ca.Function]) -> Path | None:
-    compiler = shutil.which("gcc") or shutil.which("cc")
+def c_compiler() -> str | None:
+    """The C compiler the compiled libraries are built with (gcc, else cc), or None."""
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def compiled_library(source: str, prefix: str, flags: tuple[str, ...], what: str) -> Path:
+    """Compile C source to a shared library, cached in :func:`cache_dir` by its hash.
+
+    The library is compiled next to its target and renamed: ``os.replace`` is atomic on
+    one filesystem, so a concurrent process never loads a half-written library.
+
+    Args:
+        source: the C source.
+        prefix: the library's file name prefix (``<prefix>_<hash>.so``).
+        flags: compiler flags (part of the hash).
+        what: what is compiled, for the error message.
+
+    Returns:
+        The path of the shared library.
+
+    Raises:
+        SolverError: no C compiler, or it failed.
+    """
+    compiler = c_compiler()
     if compiler is None:
+        msg = f"{what}: needs a C compiler (gcc or cc) on PATH"
+        raise SolverError(msg)
+    digest = hashlib.sha256(source.encode() + " ".join(flags).encode()).hexdigest()[:20]
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / f"{prefix}_{digest}.so"
+    if target.is_file():
+        return target
+    tag = f"{target.name}.{os.getpid()}"
+    src = folder / f".{tag}.c"
+    partial = folder / f".{tag}.partial"
+    src.write_text(source)
+    proc = subprocess.run(  # noqa: S603
+        [compiler, *flags, str(src), "-o", str(partial), "-lm"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    src.unlink(missing_ok=True)
+    if proc.returncode != 0:
+        partial.unlink(missing_ok=True)
+        msg = f"{what}: {compiler} failed: {proc.stderr[-2000:]}"
+        raise SolverError(msg)
+    os.replace(partial, target)
+    return target
+
+
+def _compile(functions: list[ca.Function]) -> Path | None:
+    if c_compiler() is None:
         return None
     with tempfile.TemporaryDirectory(prefix="rms_stage_") as tmp:
         cg = ca.CodeGenerator("rms_stage.c", {"with_header": False})
         for f in functions:
             cg.add(f)
         cg.generate(tmp + os.sep)
-        source = Path(tmp) / "rms_stage.c"
-        digest = hashlib.sha256(source.read_bytes() + " ".join(COMPILER_FLAGS).encode())
-        folder = cache_dir()
-        folder.mkdir(parents=True, exist_ok=True)
-        target = folder / f"rms_stage_{digest.hexdigest()[:20]}.so"
-        if target.is_file():
-            return target
-        # Compile next to the target and rename: os.replace is atomic on one filesystem,
-        # so a concurrent process never loads a half-written library.
-        partial = folder / f".{target.name}.{os.getpid()}.partial"
-        proc = subprocess.run(  # noqa: S603
-            [compiler, *COMPILER_FLAGS, str(source), "-o", str(partial), "-lm"],
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        if proc.returncode != 0:
-            partial.unlink(missing_ok=True)
-            msg = f"stage library: {compiler} failed: {proc.stderr[-2000:]}"
-            raise SolverError(msg)
-        os.replace(partial, target)
-        return target
+        source = (Path(tmp) / "rms_stage.c").read_text()
+    return compiled_library(source, "rms_stage", COMPILER_FLAGS, "stage library")
 
 
 def stage_library(
@@ -456,7 +487,9 @@ __all__ = [
     "StageLayout",
     "StageLibrary",
     "VestibularCostSpec",
+    "c_compiler",
     "cache_dir",
+    "compiled_library",
     "stage_cost_expression",
     "stage_library",
     "vestibular_cost_expression",
