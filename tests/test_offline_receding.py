@@ -18,7 +18,7 @@ from rms_planner.errors import OptionsError
 from rms_planner.judge.verify import verify_trajectory
 from rms_planner.ocp.problem import JointLimits
 from rms_planner.ocp.stage import StageLayout
-from rms_planner.offline import planner, receding
+from rms_planner.offline import planner, receding, receding_windows
 from rms_planner.offline.horizon import shortest_window_s
 from rms_planner.offline.options import PlannerOptions
 from rms_planner.offline.receding import RecedingSettings, WindowModel, run_receding
@@ -83,18 +83,31 @@ def test_every_window_ends_at_rest_and_the_applied_motion_keeps_every_limit(
     assert np.any(np.abs(oracle.qd) > 1e-3)  # it moved
 
 
-def test_real_time_iteration_is_one_iteration_per_step_and_feasible(robot, ride, model) -> None:
+def test_real_time_iteration_is_one_newton_step_per_control_step_and_feasible(
+    robot, ride, model, oracle
+) -> None:
     rti = _run(ride, robot, model, preview="oracle", mode="rti")
     assert rti.feasible
-    plain = rti.iterations[rti.iterations == 1].size
-    assert plain == rti.n_windows - rti.fallbacks
-    assert not np.any(rti.converged[rti.iterations == 1])
+    one = rti.iterations == 1
+    # the first window (the iteration's start) and the last (the rest of the ride) are
+    # solved to the tolerance, every other control step is one step (or a fallback)
+    assert rti.iterations[0] > 1 and rti.converged[0] and rti.converged[-1]
+    assert one.sum() == rti.n_windows - 2 - rti.fallbacks
+    assert not np.any(rti.converged[one])
+    assert rti.fallbacks == 0 and rti.zero_steps == 0
     _check_limits(robot, rti)
+    # one step per control step cues (below standing still) but lags the converged
+    # receding plan (here 36 % above it)
+    n = ride.n_samples
+    still = np.zeros((3, n, 7))
+    still[0] = robot.q_start
+    standstill = receding._objective(prepare_reference(ride), None, model, still)
+    assert oracle.objective < rti.objective < min(1.5 * oracle.objective, standstill)
 
 
 def test_hold_preview_sees_the_current_sample_and_stays_feasible(robot, ride, model) -> None:
     prep = prepare_reference(ride)
-    windows = receding._Windows(prep, None, model, "hold")
+    windows = receding_windows.Windows(prep, None, model, "hold")
     state = (robot.q_start, np.zeros(7), np.zeros(7))
     data = windows.data(40, 51, state, None)
     assert np.all(data.prep.specific_force_head == prep.specific_force_head[40])
@@ -106,7 +119,7 @@ def test_hold_preview_sees_the_current_sample_and_stays_feasible(robot, ride, mo
 
 def test_a_window_started_in_motion_starts_from_that_state(robot, ride, model) -> None:
     prep = prepare_reference(ride)
-    windows = receding._Windows(prep, None, model, "oracle")
+    windows = receding_windows.Windows(prep, None, model, "oracle")
     qd0 = np.full(7, 0.01)
     qdd0 = np.full(7, -0.02)
     nlp = windows.nlp(windows.data(10, 51, (robot.q_start, qd0, qdd0), None))

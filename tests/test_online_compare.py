@@ -148,7 +148,7 @@ def test_numbers_come_from_the_independent_evaluation(report_dir: Path) -> None:
     for method in (m for m in METHODS if m.startswith("offline_")):
         extra = rows[method]["extra"]
         assert extra["iterations"] == 15, method
-        assert extra["status"] == "Maximum_Iterations_Exceeded", method
+        assert extra["status"].startswith("Maximum_Iterations_Exceeded: "), method
         assert extra["solver_success"] is False, method
     assert rows["online"]["cost"] < rows["standstill"]["cost"]
     assert rows["online"]["extra"]["step_time_mean_s"] > 0.0

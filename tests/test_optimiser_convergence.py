@@ -12,6 +12,8 @@ warm restart) and both reach the optimum; without it (``optimality_gap=0``) they
 
 from __future__ import annotations
 
+import re
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -75,6 +77,17 @@ def _bounded_nlp() -> Nlp:
     )
 
 
+_UNMET = re.compile(r"([a-z ()]+?) ([0-9.]+e[+-][0-9]+) > ([0-9.]+e[+-][0-9]+)")
+_TESTS = {
+    "dual infeasibility",
+    "dual infeasibility (unscaled)",
+    "constraint violation",
+    "complementarity",
+    "complementarity (unscaled)",
+    "complementarity (mu)",
+}
+
+
 def _solve(solver: str, **kwargs):
     x0 = np.r_[1.0, np.zeros(N_VAR - 1)]
     return solve_nlp(
@@ -124,7 +137,31 @@ def test_no_iterations_left_for_the_certificate_is_not_success(solver) -> None:
     early = _solve(solver, optimality_gap=0.0)
     stopped = _solve(solver, max_iterations=early.iterations, optimality_gap=1.0)
     assert not stopped.success
-    assert stopped.status == "Maximum_Iterations_Exceeded"
+    # riccati has rescaled (the tests fail in the new units), IPOPT names the certificate
+    head, _, tests = stopped.status.partition(": ")
+    assert head == "Maximum_Iterations_Exceeded"
+    found = _UNMET.findall(tests)
+    assert found, stopped.status
+    for name, value, bound in found:
+        assert name.strip() in _TESTS | {"barrier share of the objective"}, name
+        assert float(value) > float(bound), name
+
+
+@pytest.mark.parametrize("solver", ["riccati", "ipopt"])
+def test_a_solve_out_of_iterations_names_the_tests_it_fails(solver) -> None:
+    stopped = _solve(solver, max_iterations=2, optimality_gap=0.0)
+    assert not stopped.success
+    head, _, tests = stopped.status.partition(": ")
+    assert head == "Maximum_Iterations_Exceeded"
+    found = _UNMET.findall(tests)
+    assert found, stopped.status
+    names = {name.strip() for name, _, _ in found}
+    assert names <= _TESTS, names
+    for name, value, bound in found:
+        assert float(value) > float(bound), name
+    converged = _solve(solver, optimality_gap=0.0)
+    assert converged.success
+    assert ":" not in converged.status
 
 
 def test_rescale_factor() -> None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 from _optimiser_helpers import lateral_pulse_reference, real_robot
@@ -116,6 +117,31 @@ def test_inertia_of_dense_blocks() -> None:
     saddle = np.array([[0.0, 1.0], [1.0, 0.0]])  # eigenvalues +1, -1 (a 2x2 pivot)
     assert ok(saddle, 1)
     assert not ok(-np.eye(2), 1)
+
+
+def test_inertia_of_random_kkt_matrices_matches_their_eigenvalues() -> None:
+    """The LDL' inertia against numpy's eigenvalues, on permuted saddle-point matrices
+    (which make Bunch-Kaufman pick 2x2 pivots, neighbouring ones included)."""
+    rng = np.random.default_rng(11)
+    two_by_two = 0
+    for trial in range(400):
+        nv = int(rng.integers(1, 30))
+        nc = int(rng.integers(0, nv + 1))
+        h = rng.standard_normal((nv, nv))
+        shift = float(rng.choice([-1.0, 0.0, 0.5])) * float(rng.uniform(0.0, 5.0))
+        h = h @ h.T + shift * np.eye(nv)
+        a = rng.standard_normal((nc, nv))
+        kkt = np.block([[h, a.T], [a, np.zeros((nc, nc))]])
+        perm = rng.permutation(nv + nc) if trial % 2 else np.arange(nv + nc)
+        kkt = kkt[np.ix_(perm, perm)]
+        eig = np.linalg.eigvalsh(kkt)
+        if np.min(np.abs(eig)) < 1e-8:
+            continue
+        expected = int(np.sum(eig > 0)) == nv and int(np.sum(eig < 0)) == nc
+        assert stage_qp._inertia_ok(kkt, nv) == expected, trial
+        _, ipiv, _ = scipy.linalg.lapack.dsytrf(kkt, lower=1)
+        two_by_two += int(np.sum(ipiv < 0))
+    assert two_by_two > 100  # the 2x2 pivots were exercised
 
 
 @pytest.fixture(scope="module")

@@ -94,7 +94,7 @@ def test_a_line_search_that_finds_nothing_ends_as_line_search_failed() -> None:
     seen: list = []
     x0 = np.zeros(N_VAR)  # f's optimum, feasible: every step raises f
     outcome = solve_nlp(nlp, "riccati", x0, max_iterations=50, tolerance=1e-9, progress=seen.append)
-    assert outcome.status == "Line_Search_Failed"
+    assert outcome.status.startswith("Line_Search_Failed: dual infeasibility ")
     assert not outcome.success
     assert outcome.iterations == 0  # the first search already failed
     assert len(seen) == 1

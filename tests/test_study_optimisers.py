@@ -91,7 +91,7 @@ def test_ipopt_out_of_iterations_is_not_converged(short_csv: Path) -> None:
     row = run_optimiser(_spec(short_csv, "ipopt", budget=3))
     assert row["iterations"] == 3
     assert row["evaluations"] >= 3
-    assert row["solver_status"] == "Maximum_Iterations_Exceeded"
+    assert row["solver_status"].startswith("Maximum_Iterations_Exceeded: ")
     assert row["status"] == "not_converged"
 
 

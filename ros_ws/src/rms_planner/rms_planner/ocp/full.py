@@ -73,6 +73,7 @@ from rms_planner.ocp.full_layout import (
     Packing,
     StageIndices,
     constraint_rows,
+    linear_part,
     stage_indices,
     variable_bounds,
 )
@@ -176,12 +177,11 @@ class _Symbols:
 
 def _objective(library: StageLibrary, sym: _Symbols, ix: StageIndices) -> tuple[ca.MX, ca.MX]:
     """The objective, the sum of the stage costs, and its gradient."""
-    n, nx = ix.n, ix.nx
+    n = ix.n
     f = ca.sum2(library.cost.map(n)(sym.z_all, sym.r_data))
     grad_all = library.cost_grad.map(n)(sym.z_all, sym.r_data)
-    grad = ca.vertcat(
-        ca.vec(grad_all[:, : n - 1]), grad_all[:nx, n - 1], ca.MX.zeros(N_JOINTS * ix.n_coef, 1)
-    )
+    # the last stage has no control: the first n_stage_var entries (a prefix, no copy)
+    grad = ca.vertcat(ca.vec(grad_all)[: ix.n_stage_var], ca.MX.zeros(N_JOINTS * ix.n_coef, 1))
     return f, grad
 
 
@@ -258,14 +258,23 @@ def _hessian(
     hess_extra: list[ca.MX],
 ) -> ca.MX:
     """The Lagrangian's Hessian: one block per stage (upper triangles)."""
-    n, nx, nz = ix.n, ix.nx, ix.nz
-    hess_all = library.hess.map(n)(sym.z_all, sym.r_data, sym.lam_f, lam_w, *hess_extra)
+    n, nx = ix.n, ix.nx
     block = library.hess.sparsity_out(0)
-    sp_main = ca.diagcat(*([block] * (n - 1)))
-    h_main = ca.sparsity_cast(hess_all[:, : (n - 1) * nz], sp_main)
-    h_last = hess_all[:nx, (n - 1) * nz : (n - 1) * nz + nx]
+    assert block.is_triu()
+    # The stage block's nonzeros as a dense column: the map's output is then dense, whose
+    # sparsity CasADi makes far faster than the repeated block pattern (50 000 stages).
+    args = library.hess.mx_in()
+    nonzeros = ca.sparsity_cast(library.hess.call(args)[0], ca.Sparsity.dense(block.nnz(), 1))
+    stage = ca.Function("hess_nonzeros", args, [nonzeros])
+    hess_all = stage.map(n)(sym.z_all, sym.r_data, sym.lam_f, lam_w, *hess_extra)
+    # The last stage has no control: its block's states part. The block being an upper
+    # triangle, those are its first nonzeros, so the Hessian's nonzeros are a prefix of
+    # hess_all's, cast (not copied piecewise) into the block diagonal.
+    last = ca.DM(block, ca.DM(range(block.nnz())))[:nx, :nx].sparsity()
     n_c = N_JOINTS * ix.n_coef
-    return ca.diagcat(h_main, h_last, ca.MX(n_c, n_c))
+    sp = ca.diagcat(*([block] * (n - 1)), last, ca.Sparsity(n_c, n_c))
+    m = (n - 1) * block.nnz() + last.nnz()
+    return ca.sparsity_cast(hess_all if m == hess_all.nnz() else hess_all.nz[:m], sp)
 
 
 def build_full(
@@ -312,26 +321,31 @@ def build_full(
     r_data = ca.reshape(p, N_STAGE_DATA, n)
     lbx, ubx = variable_bounds(limits, ix)
     cons = constraint_rows(ix, layout.n_rate, fd, control_basis, optimise_start=optimise_start)
-    rows = cons.rows
-    ng = rows.count
-    a_lin = ca.DM.triplet(rows.rows, rows.cols, rows.vals, ng, n_var)
-    b_lin = ca.DM(rows.rhs)
+    ng = cons.count
+    a_lin, b_lin = linear_part(cons, ix)
     rate_rows = np.asarray(cons.rate, dtype=int).reshape(-1, layout.n_rate)
 
     x = ca.MX.sym("x", n_var)
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", ng)
-    z_main = ca.reshape(x[: (n - 1) * nz], nz, n - 1)
-    z_last = ca.vertcat(x[(n - 1) * nz : ix.n_stage_var], ca.MX.zeros(N_JOINTS, 1))
-    z_all = ca.horzcat(z_main, z_last)
+    x_stages = x if ix.n_coef == 0 else x[: ix.n_stage_var]
+    z_all = ca.reshape(ca.vertcat(x_stages, ca.MX.zeros(N_JOINTS, 1)), nz, n)  # last u: 0
     sym = _Symbols(x, p, r_data, lam_f, lam_g, z_all, (ng, n_var))
     f, grad = _objective(library, sym, ix)
-    g, jac, lam_w = _rate_bound(
-        library, sym, ix, rate_rows, (ca.mtimes(a_lin, x) - b_lin, ca.MX(a_lin))
-    )
+    nonlinear = (ca.MX(ng, 1), ca.MX(ng, n_var))
+    g_nl, jac_nl, lam_w = _rate_bound(library, sym, ix, rate_rows, nonlinear)
     hess_extra: list[ca.MX] = []
     if fd is not None:
-        g, jac, hess_extra = _vestibular_model(library, sym, ix, fd, cons, constraints=(g, jac))
+        g_nl, jac_nl, hess_extra = _vestibular_model(
+            library, sym, ix, fd, cons, constraints=(g_nl, jac_nl)
+        )
+    # The linear part in the Jacobian's sparsity (explicit zeros where the nonlinear parts
+    # are; no entry has both kinds): one constant for A x and the Jacobian, which an
+    # evaluation copies once, not projected into the union again. A x is unchanged (the
+    # zeros add +0.0 to rows whose linear part is empty; x is finite).
+    a_mx = ca.MX(ca.project(a_lin, a_lin.sparsity().unite(jac_nl.sparsity())))
+    g = ca.mtimes(a_mx, x) - b_lin + g_nl
+    jac = a_mx + jac_nl
     hess = _hessian(library, sym, ix, lam_w, hess_extra)
 
     grad_f = ca.Function("nlp_grad_f", [x, p], [f, grad], ["x", "p"], ["f", "grad"])
@@ -350,9 +364,9 @@ def build_full(
         hess_lag=hess_lag,
         lbx=lbx,
         ubx=ubx,
-        lbg=np.asarray(rows.lbg, dtype=np.float64),
-        ubg=np.asarray(rows.ubg, dtype=np.float64),
-        equality=rows.equality,
+        lbg=np.asarray(cons.lbg, dtype=np.float64),
+        ubg=np.asarray(cons.ubg, dtype=np.float64),
+        equality=cons.equality.tolist(),
         unpack=packing.unpack,
         pack=packing.pack,
         label=label,

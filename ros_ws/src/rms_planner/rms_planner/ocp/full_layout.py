@@ -8,8 +8,11 @@ Everything of the NLP that is numbers rather than symbols:
 * :func:`variable_bounds`: the joint limits as box bounds, tightened so that the motion
   stays within them between samples (:class:`rms_planner.ocp.problem.JointLimits`);
 * :func:`constraint_rows`: the rows stage by stage (the dynamics gap k, then the path
-  constraints of stage k: start, rate bound, end at rest, spline ties), their linear
-  part as triplets; the nonlinear parts are placed by :mod:`rms_planner.ocp.full`;
+  constraints of stage k: start, rate bound, end at rest, spline ties), computed with
+  numpy index arithmetic over all stages at once; their linear part as the entries of
+  the first, a middle and the last stage (all middle stages are alike), which
+  :func:`linear_part` assembles into the matrix without a Python object per entry; the
+  nonlinear parts are placed by :mod:`rms_planner.ocp.full`;
 * :class:`Packing`: a trajectory ``(q, qd, qdd)`` into ``x`` (an initial guess, with the
   vestibular states it drives) and back;
 * the discrete vestibular model (:class:`FilterDynamics`) and its zero input
@@ -18,9 +21,9 @@ Everything of the NLP that is numbers rather than symbols:
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
@@ -55,53 +58,6 @@ class FilterDynamics:
         b = np.asarray(b, dtype=np.float64)
         steady = np.asarray(np.linalg.solve(np.eye(a.shape[0]) - a, b), dtype=np.float64)
         return cls(a=a, b=b, steady=steady)
-
-
-class Rows:
-    """The constraint rows as they are appended: linear triplets, bounds, kinds.
-
-    Attributes:
-        rows, cols, vals: the linear part's triplets.
-        rhs: the constant of each row (``A x - rhs``).
-        lbg, ubg: the bounds (equalities 0, inequalities set per reference).
-        equality: per row, True for an equality.
-    """
-
-    def __init__(self) -> None:
-        self.rows: list[int] = []
-        self.cols: list[int] = []
-        self.vals: list[float] = []
-        self.rhs: list[float] = []
-        self.lbg: list[float] = []
-        self.ubg: list[float] = []
-        self.equality: list[bool] = []
-
-    @property
-    def count(self) -> int:
-        """Rows so far."""
-        return len(self.rhs)
-
-    def linear(self, entries: list[tuple[int, float]], value: float = 0.0) -> int:
-        """Append ``sum(v * x[c]) (+ nonlinear part) == value``; return its row."""
-        row = self.count
-        for c, v in entries:
-            self.rows.append(row)
-            self.cols.append(int(c))
-            self.vals.append(float(v))
-        self.rhs.append(value)
-        self.lbg.append(0.0)
-        self.ubg.append(0.0)
-        self.equality.append(True)
-        return row
-
-    def inequality(self) -> int:
-        """Append a nonlinear inequality row (bounds set per reference); return its row."""
-        row = self.count
-        self.rhs.append(0.0)
-        self.lbg.append(-np.inf)
-        self.ubg.append(np.inf)
-        self.equality.append(False)
-        return row
 
 
 @dataclass(frozen=True)
@@ -238,14 +194,39 @@ def variable_bounds(
     return lbx, ubx
 
 
-@dataclass
+@dataclass(frozen=True)
+class StageBlock:
+    """The linear entries of one stage's rows, in the stage's own coordinates.
+
+    Attributes:
+        rows, cols, vals: triplets; a row counts from the stage's first row, a column from
+            its first variable (``[z_k, x_k+1]``: the gap's entries in the next stage's
+            states follow at ``nz + i``).
+        rhs: the constants of the stage's rows.
+    """
+
+    rows: NDArray[np.int_]
+    cols: NDArray[np.int_]
+    vals: NDArray[np.float64]
+    rhs: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class ConstraintRows:
     """The constraint rows of the NLP and the rows of each nonlinear kind.
 
     Attributes:
-        rows: all rows (the linear part as triplets, bounds, equality flags).
-        rate: per stage k >= 1, its rate-bound rows.
-        dynamics: per stage k < N - 1, its vestibular-model gap rows.
+        count: the rows.
+        stage_blocks: the linear entries and constants of stage 0, of any middle stage
+            (1 .. N - 2, all alike) and of the last stage (the ones that exist).
+        coefficients: the spline ties' entries in the coefficients (rows, cols, vals: global
+            triplets; empty without a control basis).
+        rhs: the constant of each row (``A x - rhs``).
+        lbg, ubg: the bounds (equalities 0, inequalities set per reference).
+        equality: per row, True for an equality.
+        rate: (N - 1, n_rate) per stage k >= 1, its rate-bound rows.
+        dynamics: (N - 1, nv) per stage k < N - 1, its vestibular-model gap rows (empty
+            without the vestibular model).
         init: the rows of the vestibular model's initial state.
         start: the rows ``q_0 = q_start`` (fixed start pose).
         start_motion: the rows ``qd_0 = qd_start`` (and ``a_0 = qdd_start`` with bounded
@@ -253,72 +234,144 @@ class ConstraintRows:
             (bounds set by :func:`rms_planner.ocp.full.with_data`).
     """
 
-    rows: Rows = dataclasses.field(default_factory=Rows)
-    rate: list[list[int]] = dataclasses.field(default_factory=list)
-    dynamics: list[list[int]] = dataclasses.field(default_factory=list)
-    init: list[int] = dataclasses.field(default_factory=list)
-    start: list[int] = dataclasses.field(default_factory=list)
-    start_motion: list[int] = dataclasses.field(default_factory=list)
+    count: int
+    stage_blocks: list[StageBlock]
+    coefficients: tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.float64]]
+    rhs: NDArray[np.float64]
+    lbg: NDArray[np.float64]
+    ubg: NDArray[np.float64]
+    equality: NDArray[np.bool_]
+    rate: NDArray[np.int_]
+    dynamics: NDArray[np.int_]
+    init: NDArray[np.int_]
+    start: NDArray[np.int_]
+    start_motion: NDArray[np.int_]
 
 
-def _gap_rows(cons: ConstraintRows, ix: StageIndices, k: int, fd: FilterDynamics | None) -> None:
-    """The dynamics from stage k to k + 1 (module docstring), one gap row per state."""
-    rows, dt, jerk = cons.rows, ix.dt, ix.jerk
-    q_idx, qd_idx, acc_idx, u_idx, v_idx = ix.q, ix.qd, ix.acc, ix.u, ix.v
+_Term = tuple[
+    NDArray[np.int_], NDArray[np.int_], int, NDArray[np.int_], NDArray[np.float64] | float
+]
+"""One entry per row of a kind: (local rows, index array, stage shift, its columns, values).
+
+The entry of local row ``r[t]`` in stage k is ``idx[k + shift, c[t]]`` with value ``v[t]``.
+"""
+
+
+class _RowKinds:
+    """The rows of every stage, kind by kind (gap, start, rate, end, spline), as arrays.
+
+    Stage k holds, in this order, its dynamics gap (k < N - 1), the start rows (k = 0), the
+    rate-bound rows (k > 0), the end rows (k = N - 1) and the spline ties; ``first[k, i]``
+    is the first row of kind i in stage k.
+    """
+
+    GAP, START, RATE, END, SPLINE = range(5)
+
+    def __init__(self, counts: NDArray[np.int_]) -> None:
+        flat = counts.reshape(-1)
+        self.first = (np.cumsum(flat) - flat).reshape(counts.shape)
+        self.count = int(flat.sum())
+        self.rhs = np.zeros(self.count)
+        self.lbg = np.zeros(self.count)
+        self.ubg = np.zeros(self.count)
+        self.equality = np.ones(self.count, dtype=bool)
+        self.triplets: list[tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.float64]]] = []
+        n = counts.shape[0]
+        self.stages = np.unique(np.array([0, 1, n - 1]).clip(0, n - 1))
+        """The stages whose linear entries are built: the first, a middle one, the last."""
+
+    def rows(
+        self, kind: int, stages: NDArray[np.int_], local: NDArray[np.int_]
+    ) -> NDArray[np.int_]:
+        """(len(stages), len(local)) the rows ``local`` of a kind in the stages."""
+        return self.first[stages, kind][:, None] + local[None, :]
+
+    def linear(self, kind: int, stages: NDArray[np.int_], terms: list[_Term]) -> None:
+        """The linear entries of rows of a kind in the stages (of :attr:`stages`)."""
+        stages = np.intersect1d(stages, self.stages)
+        for local, idx, shift, cols, vals in terms:
+            rows = self.rows(kind, stages, local)
+            c = idx[stages + shift][:, cols]
+            v = np.broadcast_to(np.asarray(vals, dtype=np.float64), rows.shape)
+            self.triplets.append((rows.reshape(-1), c.reshape(-1), v.reshape(-1)))
+
+    def blocks(self, nz: int) -> list[StageBlock]:
+        """The triplets so far, stage by stage (:attr:`stages`) in stage coordinates."""
+        rows = np.concatenate([t[0] for t in self.triplets])
+        cols = np.concatenate([t[1] for t in self.triplets])
+        vals = np.concatenate([t[2] for t in self.triplets])
+        first = self.first[:, 0]
+        stage = np.searchsorted(first, rows, side="right") - 1
+        out = []
+        for k in self.stages:
+            sel = stage == k
+            end = self.count if k + 1 == first.size else first[k + 1]
+            rhs = self.rhs[first[k] : end]
+            out.append(StageBlock(rows[sel] - first[k], cols[sel] - k * nz, vals[sel], rhs))
+        return out
+
+
+def _unit(local: int, idx: NDArray[np.int_]) -> _Term:
+    """Rows ``local, local + 1, ...`` of a stage: ``x[idx[k, j]] (+ nonlinear part) = 0``."""
+    j = np.arange(idx.shape[1])
+    return (local + j, idx, 0, j, 1.0)
+
+
+def _gap_terms(
+    ix: StageIndices, fd: FilterDynamics | None
+) -> tuple[list[_Term], NDArray[np.float64]]:
+    """The dynamics from stage k to k + 1 (module docstring): entries and constants of a gap."""
+    dt, jerk = ix.dt, ix.jerk
     h2, h3 = dt * dt / 2.0, dt**3 / 6.0
-    for j in range(N_JOINTS):  # q_k+1 - q_k - dt qd_k - dt^2/2 a_k (- dt^3/6 jerk_k) = 0
-        entries = [(q_idx[k + 1, j], 1.0), (q_idx[k, j], -1.0), (qd_idx[k, j], -dt)]
-        entries += [(acc_idx[k, j], -h2)] + ([(u_idx[k, j], -h3)] if jerk else [])
-        rows.linear(entries)
-    for j in range(N_JOINTS):  # qd_k+1 - qd_k - dt a_k (- dt^2/2 jerk_k) = 0
-        entries = [(qd_idx[k + 1, j], 1.0), (qd_idx[k, j], -1.0), (acc_idx[k, j], -dt)]
-        rows.linear(entries + ([(u_idx[k, j], -h2)] if jerk else []))
-    for j in range(N_JOINTS if jerk else 0):  # a_k+1 - a_k - dt jerk_k = 0
-        rows.linear([(acc_idx[k + 1, j], 1.0), (acc_idx[k, j], -1.0), (u_idx[k, j], -dt)])
-    for j in range(ix.n_params):  # p_k+1 - p_k = 0
-        rows.linear([(ix.p[k + 1, j], 1.0), (ix.p[k, j], -1.0)])
-    if fd is not None:  # v_k+1 - A v_k - B y_k = -B y_rest (B y_k placed below)
-        stage_rows = []
-        for i in range(ix.nv):
-            entries = [(v_idx[k + 1, i], 1.0)]
-            entries += [(v_idx[k, c], -fd.a[i, c]) for c in np.flatnonzero(fd.a[i])]
-            stage_rows.append(rows.linear(entries, -float(fd.b[i] @ REST_HEAD_INPUT)))
-        cons.dynamics.append(stage_rows)
+    j7 = np.arange(N_JOINTS)
+    terms: list[_Term] = [  # q_k+1 - q_k - dt qd_k - dt^2/2 a_k (- dt^3/6 jerk_k) = 0
+        (j7, ix.q, 1, j7, 1.0),
+        (j7, ix.q, 0, j7, -1.0),
+        (j7, ix.qd, 0, j7, -dt),
+        (j7, ix.acc, 0, j7, -h2),
+    ]
+    terms += [(j7, ix.u, 0, j7, -h3)] if jerk else []
+    r = j7 + N_JOINTS  # qd_k+1 - qd_k - dt a_k (- dt^2/2 jerk_k) = 0
+    terms += [(r, ix.qd, 1, j7, 1.0), (r, ix.qd, 0, j7, -1.0), (r, ix.acc, 0, j7, -dt)]
+    terms += [(r, ix.u, 0, j7, -h2)] if jerk else []
+    r0 = 2 * N_JOINTS
+    if jerk:  # a_k+1 - a_k - dt jerk_k = 0
+        r = j7 + r0
+        terms += [(r, ix.acc, 1, j7, 1.0), (r, ix.acc, 0, j7, -1.0), (r, ix.u, 0, j7, -dt)]
+        r0 += N_JOINTS
+    jp = np.arange(ix.n_params)  # p_k+1 - p_k = 0
+    terms += [(r0 + jp, ix.p, 1, jp, 1.0), (r0 + jp, ix.p, 0, jp, -1.0)]
+    r0 += ix.n_params
+    rhs = np.zeros(r0 + ix.nv)
+    if fd is not None:  # v_k+1 - A v_k - B y_k = -B y_rest (B y_k placed by ocp.full)
+        iv = np.arange(ix.nv)
+        i_a, c_a = np.nonzero(fd.a)
+        terms += [(r0 + iv, ix.v, 1, iv, 1.0), (r0 + i_a, ix.v, 0, c_a, -fd.a[i_a, c_a])]
+        rhs[r0:] = [-float(fd.b[i] @ REST_HEAD_INPUT) for i in range(ix.nv)]
+    return terms, rhs
 
 
-def _start_rows(
-    cons: ConstraintRows, ix: StageIndices, fd: FilterDynamics | None, *, optimise_start: bool
-) -> None:
-    """Stage 0: the fixed start pose, at rest, the vestibular model's initial state."""
-    rows = cons.rows
-    if not optimise_start:
-        for j in range(N_JOINTS):  # q_0 = q_start (bounds set by with_data)
-            cons.start.append(rows.linear([(ix.q[0, j], 1.0)]))
-    for j in range(N_JOINTS):  # at rest: qd_0 = 0 (and a_0 = 0 with bounded jerk)
-        cons.start_motion.append(rows.linear([(ix.qd[0, j], 1.0)]))
-    for j in range(N_JOINTS if ix.jerk else 0):
-        cons.start_motion.append(rows.linear([(ix.acc[0, j], 1.0)]))
-    if fd is not None:  # v_0 - S [f_rest(q_0), 0] = -S y_rest (S f_rest placed below)
-        for i in range(ix.nv):
-            cons.init.append(
-                rows.linear([(ix.v[0, i], 1.0)], -float(fd.steady[i] @ REST_HEAD_INPUT))
-            )
+def _spline_triplets(
+    kinds: _RowKinds, ix: StageIndices, stages: NDArray[np.int_], control_basis: NDArray[np.float64]
+) -> tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.float64]]:
+    """The accelerations of the stages tied to the spline coefficients: qdd_k = B[k] C.
 
-
-def _end_rows(rows: Rows, ix: StageIndices, k: int) -> None:
-    """The last stage at rest: qd = 0 (and a = 0; without jerk the last u does not exist)."""
-    for j in range(N_JOINTS):
-        rows.linear([(ix.qd[k, j], 1.0)])
-    for j in range(N_JOINTS if ix.jerk else 0):
-        rows.linear([(ix.acc[k, j], 1.0)])
-
-
-def _spline_rows(rows: Rows, ix: StageIndices, k: int, control_basis: NDArray[np.float64]) -> None:
-    """The accelerations of stage k tied to the spline coefficients: qdd_k = B[k] C."""
-    nzb = np.flatnonzero(control_basis[k])
-    for j in range(N_JOINTS):  # qdd_k[j] - B[k] C[:, j] = 0
-        c0 = ix.n_stage_var + j * ix.n_coef
-        rows.linear([(ix.acc[k, j], 1.0)] + [(c0 + i, -float(control_basis[k, i])) for i in nzb])
+    The entries in the accelerations go with the stage blocks; returned: the entries in
+    the coefficients (global triplets).
+    """
+    j7 = np.arange(N_JOINTS)
+    kinds.linear(_RowKinds.SPLINE, stages, [(j7, ix.acc, 0, j7, 1.0)])
+    k_nz, i_nz = np.nonzero(control_basis[stages])
+    first = kinds.first[stages[k_nz], _RowKinds.SPLINE]
+    vals = -control_basis[stages[k_nz], i_nz]
+    parts = [  # qdd_k[j] - B[k] C[:, j] = 0
+        (first + j, ix.n_stage_var + j * ix.n_coef + i_nz, vals) for j in range(N_JOINTS)
+    ]
+    return (
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
+    )
 
 
 def constraint_rows(
@@ -329,21 +382,109 @@ def constraint_rows(
     *,
     optimise_start: bool,
 ) -> ConstraintRows:
-    """The rows stage by stage: gap k, then the path constraints of stage k."""
-    cons = ConstraintRows()
-    n = ix.n
-    for k in range(n):
-        if k < n - 1:
-            _gap_rows(cons, ix, k, fd)
-        if k == 0:
-            _start_rows(cons, ix, fd, optimise_start=optimise_start)
-        if k > 0:  # the rate bound on T_lower; unbounded on T_higher (with_data)
-            cons.rate.append([cons.rows.inequality() for _ in range(n_rate)])
-        if k == n - 1:
-            _end_rows(cons.rows, ix, k)
-        if control_basis is not None and (ix.jerk or k < n - 1):
-            _spline_rows(cons.rows, ix, k, control_basis)
-    return cons
+    """The rows stage by stage: gap k, then the path constraints of stage k.
+
+    Stage 0 adds the fixed start pose (``q_0 = q_start``, bounds set by
+    :func:`rms_planner.ocp.full.with_data`), the start at rest (``qd_0 = 0`` and
+    ``a_0 = 0`` with bounded jerk) and the vestibular model's initial state
+    (``v_0 - S [f_rest(q_0), 0] = -S y_rest``, the nonlinear part placed by
+    :mod:`rms_planner.ocp.full`); stages k >= 1 the rate bound on T_lower (unbounded on
+    T_higher, :func:`rms_planner.ocp.full.with_data`); the last stage the end at rest
+    (qd = 0, and a = 0: without jerk the last u does not exist).
+    """
+    n, nj, jerk, nv = ix.n, N_JOINTS, ix.jerk, ix.nv
+    terms, gap_rhs = _gap_terms(ix, fd)
+    n_start = (0 if optimise_start else nj) + nj + (nj if jerk else 0) + nv
+    counts = np.zeros((n, 5), dtype=int)
+    counts[: n - 1, _RowKinds.GAP] = gap_rhs.size
+    counts[0, _RowKinds.START] = n_start
+    counts[1:, _RowKinds.RATE] = n_rate
+    counts[n - 1, _RowKinds.END] = 2 * nj if jerk else nj
+    spline_stages = np.arange(n if jerk else n - 1)
+    if control_basis is not None:
+        counts[spline_stages, _RowKinds.SPLINE] = nj
+    kinds = _RowKinds(counts)
+    gap_stages, zero, last = np.arange(n - 1), np.zeros(1, dtype=int), np.array([n - 1])
+    kinds.linear(_RowKinds.GAP, gap_stages, terms)
+    gap = kinds.rows(_RowKinds.GAP, gap_stages, np.arange(gap_rhs.size))
+    kinds.rhs[gap] = gap_rhs
+    s0 = 0 if optimise_start else nj  # the start: q_0, then qd_0 (and a_0), then v_0
+    v0 = n_start - nv
+    start_terms = [] if optimise_start else [_unit(0, ix.q)]
+    start_terms += [_unit(s0, ix.qd)] + ([_unit(s0 + nj, ix.acc)] if jerk else [])
+    start_terms += [_unit(v0, ix.v)] if nv else []
+    kinds.linear(_RowKinds.START, zero, start_terms)
+    start = kinds.rows(_RowKinds.START, zero, np.arange(n_start))[0]
+    if fd is not None:
+        kinds.rhs[start[v0:]] = [-float(fd.steady[i] @ REST_HEAD_INPUT) for i in range(nv)]
+    rate = kinds.rows(_RowKinds.RATE, np.arange(1, n), np.arange(n_rate))
+    kinds.lbg[rate] = -np.inf
+    kinds.ubg[rate] = np.inf
+    kinds.equality[rate] = False
+    end_terms = [_unit(0, ix.qd)] + ([_unit(nj, ix.acc)] if jerk else [])
+    kinds.linear(_RowKinds.END, last, end_terms)
+    no_coefficients = (np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0))
+    coefficients = (
+        no_coefficients
+        if control_basis is None
+        else _spline_triplets(kinds, ix, spline_stages, control_basis)
+    )
+    return ConstraintRows(
+        count=kinds.count,
+        stage_blocks=kinds.blocks(ix.nz),
+        coefficients=coefficients,
+        rhs=kinds.rhs,
+        lbg=kinds.lbg,
+        ubg=kinds.ubg,
+        equality=kinds.equality,
+        rate=rate,
+        dynamics=gap[:, gap_rhs.size - nv :],
+        init=start[v0:],
+        start=start[:s0],
+        start_motion=start[s0:v0],
+    )
+
+
+def _sparse_column(v: NDArray[np.float64]) -> ca.DM:
+    """A column vector holding only the nonzeros of ``v``."""
+    nz = np.flatnonzero(v)
+    return ca.DM.triplet(nz.tolist(), [0] * nz.size, v[nz].tolist(), v.size, 1)
+
+
+def linear_part(cons: ConstraintRows, ix: StageIndices) -> tuple[ca.DM, ca.DM]:
+    """``(A, b)``: the rows' linear part ``A x - b`` as CasADi matrices.
+
+    Assembled from the stage blocks without a triplet per entry (a long reference has
+    millions): ``D`` is the block diagonal of the stage blocks (the middle one repeated,
+    a Kronecker product), each stage's columns ``[z_k, x_k+1]``, and ``M`` maps them to
+    the variables (``z_k`` and the next stage's states overlap). Every entry of
+    ``D M`` has exactly one term, so ``A`` holds the blocks' values exactly (and the
+    sparsity and values of the triplets, entry for entry); the spline ties' entries in
+    the coefficients are added as triplets. ``b`` holds only the nonzero constants
+    (``A x - b`` is the same, bit for bit, as with a dense ``b``).
+    """
+    n, nz, nx = ix.n, ix.nz, ix.nx
+    width = nz + nx
+    blocks = cons.stage_blocks
+    mats = [
+        ca.DM.triplet(b.rows.tolist(), b.cols.tolist(), b.vals.tolist(), b.rhs.size, width)
+        for b in blocks
+    ]
+    rhs = [_sparse_column(b.rhs) for b in blocks]
+    if n >= 3:  # the middle stages, all alike
+        mats[1] = ca.kron(ca.DM.eye(n - 2), mats[1])
+        rhs[1] = ca.kron(ca.DM.ones(n - 2, 1), rhs[1])
+    e_cur = ca.vertcat(ca.DM.eye(nz), ca.DM(nx, nz))
+    e_next = ca.vertcat(ca.DM(nz, nz), ca.horzcat(ca.DM.eye(nx), ca.DM(nx, nz - nx)))
+    to_next = ca.DM.triplet(list(range(n - 1)), list(range(1, n)), [1.0] * (n - 1), n, n)
+    m = ca.kron(ca.DM.eye(n), e_cur) + ca.kron(to_next, e_next)
+    m.resize(n * width, ix.n_stage_var)  # the last stage has no control
+    a = ca.mtimes(ca.diagcat(*mats), m)
+    rows, cols, vals = cons.coefficients
+    if ix.n_coef:
+        a = ca.horzcat(a, ca.DM(cons.count, ix.n_var - ix.n_stage_var))
+        a = a + ca.DM.triplet(rows.tolist(), cols.tolist(), vals.tolist(), cons.count, ix.n_var)
+    return a, ca.vertcat(*rhs)
 
 
 class Packing:
@@ -430,9 +571,10 @@ __all__ = [
     "ConstraintRows",
     "FilterDynamics",
     "Packing",
-    "Rows",
+    "StageBlock",
     "StageIndices",
     "constraint_rows",
+    "linear_part",
     "stage_indices",
     "variable_bounds",
 ]

@@ -40,7 +40,8 @@ class SolveOutcome:
     Attributes:
         x: the last iterate (the solution when ``success``).
         success: the solver reported convergence.
-        status: the solver's return status text.
+        status: the solver's return status text; where the solve did not converge, followed
+            by the convergence tests its last iterate fails (:func:`with_unmet`).
         iterations: iterations taken.
         solve_time_s: wall time of the solve, s.
         setup_time_s: wall time to create the solver (derivative functions, structure), s.
@@ -102,6 +103,23 @@ start (35 against 33 on the tests' lateral pulse). ``riccati`` takes the same ``
 and ``bound_push`` from a warm start."""
 
 
+UnmetTest = tuple[str, float, float]
+"""One convergence test a solve did not pass at its last iterate: (name, value, bound)."""
+
+
+def with_unmet(status: str, unmet: list[UnmetTest]) -> str:
+    """The status of a solve that did not converge, with the tests its last iterate fails.
+
+    ``Maximum_Iterations_Exceeded: dual infeasibility 3.1e-03 > 1e-06; complementarity
+    2.0e-05 > 1e-06`` (the solver's own status unchanged where every test passes, or
+    none could be evaluated).
+    """
+    if not unmet:
+        return status
+    parts = "; ".join(f"{name} {value:.1e} > {bound:.0e}" for name, value, bound in unmet)
+    return f"{status}: {parts}"
+
+
 DEFAULT_OPTIMALITY_GAP = 0.0
 """The certificate's default bound on the barrier's share ``sum z_i s_i / |f|`` of the
 objective at a solution (riccati and IPOPT; the option ``optimality_gap``): 0, no
@@ -154,6 +172,8 @@ __all__ = [
     "WARM_START_IPOPT",
     "ProgressInfo",
     "SolveOutcome",
+    "UnmetTest",
     "infeasibility",
     "rescale_factor",
+    "with_unmet",
 ]

@@ -32,6 +32,7 @@ from rms_planner.ocp.outcome import (
     ProgressInfo,
     SolveOutcome,
     rescale_factor,
+    with_unmet,
 )
 from rms_planner.ocp.problem import Nlp
 from rms_planner.ocp.solvers import casadi as casadi_solvers
@@ -223,6 +224,7 @@ def _casadi(
         setup_started=t0,
         objective_scale=start.objective_scale,
         multipliers=start.multipliers,
+        tolerance=settings.tolerance,
     )
 
 
@@ -254,7 +256,8 @@ def _ipopt(
         )
         if left <= 0 or (time_left is not None and time_left <= 0.0):
             limit = "Maximum_Iterations_Exceeded" if left <= 0 else "Maximum_WallTime_Exceeded"
-            return replace(outcome, success=False, status=limit)
+            unmet = [("barrier share of the objective", outcome.barrier_share, gap)]
+            return replace(outcome, success=False, status=with_unmet(limit, unmet))
         scale *= factor
         mu_last = outcome.barrier_share * abs(outcome.objective) * scale
         mu_last /= max(1, casadi_solvers.bound_count(nlp))

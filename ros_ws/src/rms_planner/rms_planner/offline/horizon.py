@@ -39,7 +39,7 @@ PREVIEWS: tuple[str, ...] = ("oracle", "hold")
 """What a window knows of the reference: its true future, or the current sample held."""
 
 MODES: tuple[str, ...] = ("converged", "rti")
-"""How each window is solved: to convergence, or one interior-point iteration (RTI)."""
+"""How each window is solved: to convergence, or one Newton step per control step (RTI)."""
 
 
 def shortest_window_s(qdd_max: ArrayLike, qddd_max: ArrayLike) -> float:

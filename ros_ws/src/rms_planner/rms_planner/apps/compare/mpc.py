@@ -8,8 +8,9 @@ common weights and the online planner's start pose). Two previews per window len
 ``oracle`` (the reference's true future over the window) and ``hold`` (the current
 sample held: no preview, what an online planner knows). The method name carries both:
 ``mpc_oracle_1s``, ``mpc_hold_3s``. Each row's ``extra`` has the time per step (p50,
-p99, max) against the 12 ms cycle, the windows, iterations, RTI fallbacks and whether
-every window was feasible and ended at rest.
+p99, max) against the 12 ms cycle, the windows, iterations, the real-time iteration's
+fallbacks (converged solves), steps not taken and halvings, and whether every window was
+feasible and ended at rest.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ DEFAULT_MPC_WINDOWS_S: tuple[float, ...] = (1.0, 3.0)
 """The window lengths of the default MPC rows, s."""
 
 DEFAULT_MPC_MODE = "rti"
-"""How each step is solved by default: one interior-point iteration (real-time iteration)."""
+"""How each step is solved by default: one Newton step of the barrier problem from the shifted
+primal-dual point (the real-time iteration, :mod:`rms_planner.ocp.solvers.riccati.rti`)."""
 
 _NAME = re.compile(r"^mpc_([a-z_]+?)_([0-9]+(?:\.[0-9]+)?)s$")
 
@@ -154,6 +156,8 @@ def run_mpc(
             "windows": run.n_windows,
             "iterations": int(np.sum(run.iterations)),
             "rti_fallbacks": run.fallbacks,
+            "rti_zero_steps": run.zero_steps,
+            "rti_backtracks": run.backtracks,
             "every_window_feasible": run.feasible,
             "window_end_rest_max": float(np.max(run.end_rest)),
             "step_time_p50_s": times["p50_s"],

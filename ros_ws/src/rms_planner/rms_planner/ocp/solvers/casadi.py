@@ -53,7 +53,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rms_planner.errors import SolverError
-from rms_planner.ocp.outcome import WARM_START_IPOPT, ProgressInfo, SolveOutcome, infeasibility
+from rms_planner.ocp.outcome import (
+    WARM_START_IPOPT,
+    ProgressInfo,
+    SolveOutcome,
+    UnmetTest,
+    infeasibility,
+    with_unmet,
+)
 from rms_planner.ocp.problem import Nlp
 
 
@@ -333,6 +340,7 @@ def run(
     setup_started: float,
     objective_scale: float = 1.0,
     multipliers: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    tolerance: float | None = None,
 ) -> SolveOutcome:
     """Run a solver of :func:`create` on the data of ``nlp`` from ``x0``.
 
@@ -348,6 +356,8 @@ def run(
             when the solve starts).
         objective_scale: the solver's ``obj_scaling_factor`` (for the certificate).
         multipliers: ``(lam_x, lam_g)`` to start from (a warm restart), or None.
+        tolerance: IPOPT's ``tol``: a solve that does not converge names the tests its
+            last iterate fails in its status (:func:`ipopt_unmet`); None: the status alone.
 
     Returns:
         The outcome with the last iterate.
@@ -409,9 +419,12 @@ def run(
     if solver == "fatrop" and parsed == 0:
         report(ProgressInfo(iterations, f, infeas, solve_time))
     ipopt = solver == "ipopt"
+    success = bool(stats.get("success", False))
+    if ipopt and not success and tolerance is not None:
+        status = with_unmet(status, ipopt_unmet(nlp, stats, (x, g), tolerance))
     return SolveOutcome(
         x=x,
-        success=bool(stats.get("success", False)),
+        success=success,
         status=status,
         iterations=iterations,
         solve_time_s=solve_time,
@@ -426,6 +439,36 @@ def run(
         lam_x=np.asarray(res["lam_x"]).reshape(-1) if ipopt else None,
         lam_g=np.asarray(res["lam_g"]).reshape(-1) if ipopt else None,
     )
+
+
+def ipopt_unmet(
+    nlp: Nlp,
+    stats: dict[str, Any],
+    point: tuple[NDArray[np.float64], NDArray[np.float64]],
+    tolerance: float,
+) -> list[UnmetTest]:
+    """The convergence tests IPOPT's last iterate fails: name, value, bound.
+
+    The dual infeasibility and the barrier parameter are IPOPT's own (its iteration
+    record); the complementarity products themselves are not returned (CasADi gives the
+    net multiplier ``z_u - z_l`` of a two-sided bound), and on the central path they are
+    ``mu``, so ``mu`` above the tolerance stands for the complementarity test. The
+    constraint violation is computed from the point.
+
+    Args:
+        nlp: the problem (its bounds).
+        stats: the solver's statistics.
+        point: ``(x, g)`` at the last iterate.
+        tolerance: IPOPT's ``tol`` (and ``constr_viol_tol``).
+    """
+    x, g = point
+    record = stats.get("iterations", {})
+    tests = [("constraint violation", infeasibility(nlp, x, g), tolerance)]
+    for key, name in (("inf_du", "dual infeasibility"), ("mu", "complementarity (mu)")):
+        values = record.get(key, [])
+        if len(values):
+            tests.append((name, float(values[-1]), tolerance))
+    return [t for t in tests if t[1] > t[2]]
 
 
 def bound_count(nlp: Nlp) -> int:
@@ -468,6 +511,7 @@ __all__ = [
     "bound_count",
     "create",
     "evaluation_time",
+    "ipopt_unmet",
     "run",
     "single_threaded_blas",
 ]

@@ -25,6 +25,9 @@ from rms_planner.ocp.solvers.riccati.structure import Blocks, StageStructure
 BOUND_RELAX = 1e-8
 """IPOPT's ``bound_relax_factor``: finite bounds are moved out by this, relative."""
 
+MULT_INIT_MAX = 1e3
+"""IPOPT's ``constr_mult_init_max``: least-squares multipliers above it are dropped."""
+
 _Slacks = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 
@@ -182,4 +185,41 @@ class BarrierProblem:
         )
 
 
-__all__ = ["BOUND_RELAX", "BarrierProblem", "pushed", "relaxed"]
+def least_squares_multipliers(
+    prob: BarrierProblem,
+    blocks: Blocks,
+    bound_multipliers: tuple[NDArray[np.float64], ...],
+) -> NDArray[np.float64]:
+    """IPOPT's ``constr_mult_init``: y by least squares, zero if above 1000 or singular."""
+    st = prob.st
+    zl, zu, vl, vu = bound_multipliers
+    j_in = blocks.j_in[prob.ia]
+    eye = st.identity_blocks()
+    prob.add_outer(eye, j_in, np.ones(prob.in_rows.size))
+    gw = blocks.grad - st.stage_view(zl - zu)
+    gs = -vl + vu
+    h_ls = gw.copy()
+    prob.add_rows(h_ls, j_in, gs)
+    qp_ls = prob.qp(blocks, eye, h_ls)
+    qp_ls.c = np.zeros_like(qp_ls.c)
+    qp_ls.d = {k: np.zeros_like(v) for k, v in qp_ls.d.items()}
+    try:
+        sol_ls = stage_qp.solve(qp_ls)
+    except stage_qp.NotConvex:
+        return np.zeros(st.ng)
+    y_ls = prob.multipliers(sol_ls)
+    ds_ls = np.einsum("ij,ij->i", j_in, sol_ls.z[prob.in_stage]) if j_in.size else np.zeros(0)
+    y_ls[prob.in_rows] = ds_ls + gs
+    if np.abs(y_ls).max(initial=0.0) <= MULT_INIT_MAX:
+        return y_ls
+    return np.zeros(st.ng)
+
+
+__all__ = [
+    "BOUND_RELAX",
+    "MULT_INIT_MAX",
+    "BarrierProblem",
+    "least_squares_multipliers",
+    "pushed",
+    "relaxed",
+]

@@ -64,12 +64,17 @@ from rms_planner.ocp.outcome import (
     DEFAULT_OPTIMALITY_GAP,
     ProgressInfo,
     SolveOutcome,
+    UnmetTest,
     infeasibility,
     rescale_factor,
+    with_unmet,
 )
 from rms_planner.ocp.problem import Nlp
-from rms_planner.ocp.solvers.riccati import stage_qp
-from rms_planner.ocp.solvers.riccati.barrier import BarrierProblem, pushed
+from rms_planner.ocp.solvers.riccati.barrier import (
+    BarrierProblem,
+    least_squares_multipliers,
+    pushed,
+)
 from rms_planner.ocp.solvers.riccati.inertia import solve_step
 from rms_planner.ocp.solvers.riccati.line_search import (
     Filter,
@@ -90,7 +95,6 @@ KAPPA_SIGMA = 1e10
 TAU_MIN = 0.99
 COMPL_INF_TOL = 1e-4
 DUAL_INF_TOL = 1.0
-MULT_INIT_MAX = 1e3
 
 
 @dataclass(frozen=True)
@@ -188,36 +192,6 @@ class _State:
     iteration: int = 0
 
 
-def _least_squares_multipliers(
-    prob: BarrierProblem,
-    blocks: Blocks,
-    bound_multipliers: tuple[NDArray[np.float64], ...],
-) -> NDArray[np.float64]:
-    """IPOPT's ``constr_mult_init``: y by least squares, zero if above 1000 or singular."""
-    st = prob.st
-    zl, zu, vl, vu = bound_multipliers
-    j_in = blocks.j_in[prob.ia]
-    eye = st.identity_blocks()
-    prob.add_outer(eye, j_in, np.ones(prob.in_rows.size))
-    gw = blocks.grad - st.stage_view(zl - zu)
-    gs = -vl + vu
-    h_ls = gw.copy()
-    prob.add_rows(h_ls, j_in, gs)
-    qp_ls = prob.qp(blocks, eye, h_ls)
-    qp_ls.c = np.zeros_like(qp_ls.c)
-    qp_ls.d = {k: np.zeros_like(v) for k, v in qp_ls.d.items()}
-    try:
-        sol_ls = stage_qp.solve(qp_ls)
-    except stage_qp.NotConvex:
-        return np.zeros(st.ng)
-    y_ls = prob.multipliers(sol_ls)
-    ds_ls = np.einsum("ij,ij->i", j_in, sol_ls.z[prob.in_stage]) if j_in.size else np.zeros(0)
-    y_ls[prob.in_rows] = ds_ls + gs
-    if np.abs(y_ls).max(initial=0.0) <= MULT_INIT_MAX:
-        return y_ls
-    return np.zeros(st.ng)
-
-
 def _initial_state(
     prob: BarrierProblem, ev: _Evaluations, x0: NDArray[np.float64], settings: IpmSettings
 ) -> _State:
@@ -231,7 +205,7 @@ def _initial_state(
     zu = np.where(prob.iu, 1.0, 0.0)
     vl = np.where(prob.isl, 1.0, 0.0)
     vu = np.where(prob.isu, 1.0, 0.0)
-    y = _least_squares_multipliers(prob, blocks, (zl, zu, vl, vu))
+    y = least_squares_multipliers(prob, blocks, (zl, zu, vl, vu))
     theta0 = prob.theta(blocks.g, s)
     return _State(
         w=w,
@@ -333,6 +307,19 @@ def _stop(
     if settings.max_time_s is not None and time.perf_counter() - t0 > settings.max_time_s:
         return "Maximum_WallTime_Exceeded", False
     return None
+
+
+def _unmet(opt: _Optimality, settings: IpmSettings) -> list[UnmetTest]:
+    """The convergence tests of :func:`_stop` the iterate fails: name, value, bound."""
+    tol = settings.tol
+    tests = [
+        ("dual infeasibility", opt.dual_inf / opt.s_d, tol),
+        ("dual infeasibility (unscaled)", opt.dual_inf, DUAL_INF_TOL),
+        ("constraint violation", max(opt.primal_inf, opt.viol), tol),
+        ("complementarity", opt.compl_inf / opt.s_c, tol),
+        ("complementarity (unscaled)", opt.compl_inf, COMPL_INF_TOL),
+    ]
+    return [t for t in tests if t[1] > t[2]]
 
 
 def _update_barrier(state: _State, opt: _Optimality, mu_min: float) -> float:
@@ -575,6 +562,12 @@ def solve_ipm(
             status, success = "Line_Search_Failed", False
             break
         _update_iterate(prob, ev, state, d, accepted=accepted, alpha_z=alpha_z)
+    if not success:
+        unmet = _unmet(opt, settings)
+        share = _barrier_share(opt, state)
+        if not unmet and 0.0 < settings.optimality_gap < share:
+            unmet.append(("barrier share of the objective", share, settings.optimality_gap))
+        status = with_unmet(status, unmet)
     return SolveOutcome(
         x=state.w,
         success=success,

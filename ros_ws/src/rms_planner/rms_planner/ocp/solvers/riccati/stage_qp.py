@@ -92,30 +92,62 @@ class StageQpSolution:
     nu: dict[int, NDArray[np.float64]]
 
 
+_LWORK: dict[int, int] = {}
+
+
+def _sytrf_lwork(n: int) -> int:
+    """LAPACK's optimal workspace of ``dsytrf`` for order n (queried once per order)."""
+    if n not in _LWORK:
+        work, info = scipy.linalg.lapack.dsytrf_lwork(n, lower=1)
+        _LWORK[n] = max(1, int(work)) if info == 0 else max(1, n)
+    return _LWORK[n]
+
+
+def _pivot_blocks(ipiv: NDArray[np.int32]) -> tuple[NDArray[np.int_], NDArray[np.int_]]:
+    """The 1x1 and the first rows of the 2x2 blocks of D from LAPACK's ``?sytrf`` pivots.
+
+    With ``lower``, a negative ``ipiv[k] == ipiv[k + 1]`` marks the 2x2 block of rows k,
+    k + 1; read in order, because two neighbouring blocks may share a pivot value.
+    """
+    ones: list[int] = []
+    twos: list[int] = []
+    k, n = 0, ipiv.size
+    piv = ipiv.tolist()
+    while k < n:
+        if piv[k] > 0:
+            ones.append(k)
+            k += 1
+        else:
+            twos.append(k)
+            k += 2
+    return np.asarray(ones, dtype=np.int_), np.asarray(twos, dtype=np.int_)
+
+
 def _inertia_ok(kkt: NDArray[np.float64], n_var: int) -> bool:
     """The symmetric KKT matrix has n_var positive and the rest negative eigenvalues.
 
-    Sylvester's law of inertia on the Bunch-Kaufman factorisation ``L D L'``: D is block
-    diagonal with 1x1 and 2x2 blocks, whose signs are read directly.
+    Sylvester's law of inertia on the Bunch-Kaufman factorisation ``L D L'`` (LAPACK's
+    ``dsytrf``, without forming L as ``scipy.linalg.ldl`` does): D is block diagonal with
+    1x1 and 2x2 blocks, whose signs are read directly.
     """
-    _, dblk, _ = scipy.linalg.ldl(kkt, lower=True, check_finite=False)
-    diag = np.diag(dblk)
-    off = np.diag(dblk, -1)
-    two = np.flatnonzero(off != 0.0)
-    single = np.ones(diag.size, dtype=bool)
-    single[two] = False
-    single[two + 1] = False
-    d1 = diag[single]
-    a, b, c = diag[two], diag[two + 1], off[two]
+    lu, ipiv, info = scipy.linalg.lapack.dsytrf(kkt, lower=1, lwork=_sytrf_lwork(kkt.shape[0]))
+    if info < 0:  # an argument LAPACK refused: a programming error, not an inertia
+        msg = f"stage QP: dsytrf argument {-info} is invalid"
+        raise ValueError(msg)
+    if info > 0:  # D is exactly singular
+        return False
+    ones, twos = _pivot_blocks(ipiv)
+    diag = np.diagonal(lu)
+    d1 = diag[ones]
+    a, b, c = diag[twos], diag[twos + 1], lu[twos + 1, twos]
     det = a * b - c * c
     if np.any(d1 == 0.0) or np.any(det == 0.0) or not np.all(np.isfinite(det)):
         return False
+    if not np.all(np.isfinite(d1)):
+        return False
     positive = int(np.sum(d1 > 0)) + int(np.sum(det < 0)) + 2 * int(np.sum((det > 0) & (a + b > 0)))
-    return (
-        positive == n_var
-        and int(np.sum(d1 < 0)) + int(np.sum(det < 0)) + 2 * int(np.sum((det > 0) & (a + b < 0)))
-        == kkt.shape[0] - n_var
-    )
+    negative = int(np.sum(d1 < 0)) + int(np.sum(det < 0)) + 2 * int(np.sum((det > 0) & (a + b < 0)))
+    return positive == n_var and negative == kkt.shape[0] - n_var
 
 
 def _dense_block(

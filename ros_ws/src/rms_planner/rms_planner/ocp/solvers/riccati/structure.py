@@ -62,6 +62,38 @@ class _Evaluator:
         return self.out
 
 
+def _compact(a: _I64, bound: int) -> _I32 | _I64:
+    """``a`` (values in ``[0, bound)``) as int32 when ``bound`` fits, else as it is."""
+    return a.astype(np.int32) if bound < np.iinfo(np.int32).max else a
+
+
+def _hessian_block_maps(hs: ca.Sparsity, n: int, nz: int) -> _BlockMaps | None:
+    """The per-block Hessian maps when every stage but the last has stage 0's pattern.
+
+    The pattern is compared with the block-diagonal one built from its first and last
+    blocks inside CasADi (no triplets in Python); None when it differs (the general maps
+    of :meth:`StageStructure._read_hessian` then apply, or refuse the NLP).
+    """
+    m0 = (n - 1) * nz
+    first, _ = hs.sub(list(range(nz)), list(range(nz)), False)
+    last_cols = list(range(m0, hs.size2()))
+    last, _ = hs.sub(last_cols, last_cols, False)
+    if not hs.is_equal(ca.diagcat(*([first] * (n - 1)), last)):
+        return None
+    i32 = np.int32
+    br, bc = (np.asarray(v, dtype=i32) for v in first.get_triplet())
+    lr, lc = (np.asarray(v, dtype=np.int64) for v in last.get_triplet())
+    off_b, off_l = np.flatnonzero(br != bc), np.flatnonzero(lr != lc)
+    return (
+        br * nz + bc,
+        (bc * nz + br)[off_b],
+        off_b.astype(i32),
+        lr * nz + lc,
+        (lc * nz + lr)[off_l],
+        off_l,
+    )
+
+
 @dataclass
 class Blocks:
     """One evaluation of the NLP's derivatives as stage blocks.
@@ -107,20 +139,41 @@ class StageStructure:
             )
             raise SolverError(msg)
         self.n_var, self.ng = n_var, nlp.n_constraints
-        col_stage = np.minimum(np.arange(n_var) // nz, n - 1)
-        col_local = np.arange(n_var) - col_stage * nz
         sp = nlp.jac_g.sparsity_out(1)
-        jr, jc = (np.asarray(v, dtype=np.int64) for v in sp.get_triplet())
         self._jac_shape = (sp.size1(), sp.size2())
-        self._jac_indices = np.asarray(sp.row(), dtype=np.int32)
-        self._jac_indptr = np.asarray(sp.colind(), dtype=np.int32)
-        ng = self.ng
-        lo = np.full(ng, n, dtype=np.int64)
-        hi = np.full(ng, -1, dtype=np.int64)
-        np.minimum.at(lo, jr, col_stage[jc])
-        np.maximum.at(hi, jr, col_stage[jc])
+        self._jac_indices = np.array(sp.row(), dtype=np.int32)
+        self._jac_indptr = np.array(sp.colind(), dtype=np.int32)
+        self._read_jacobian(nlp)
+        self._h_block: _BlockMaps | None = _hessian_block_maps(nlp.hess_lag.sparsity_out(0), n, nz)
+        if self._h_block is None:  # the general (larger) maps only when needed
+            self._read_hessian(nlp)
+        self._grad_f = _Evaluator(nlp.grad_f)
+        self._jac_g = _Evaluator(nlp.jac_g)
+        self._hess = _Evaluator(nlp.hess_lag)
+        self._fg = _Evaluator(ca.Function("rms_fg", [nlp.x, nlp.p], [nlp.f, nlp.g]))
+        self._checked_gaps = False
+        self._h_buffer: NDArray[np.float64] | None = None
+        self._ab_buffer: NDArray[np.float64] | None = None
+
+    def _read_jacobian(self, nlp: Nlp) -> None:
+        """The row classes and the Jacobian's index maps, from its CSC pattern.
+
+        The columns (so the stages) come in order: stage k's nonzeros are the contiguous
+        range ``indptr[k nz] : indptr[(k + 1) nz]``, so the per-nonzero stage and column
+        are two ``repeat``s (int32, as the row indices), no triplet.
+        """
+        n, nx, nz, ng, n_var = self.n, self.nx, self.nz, self.ng, self.n_var
+        jr, indptr = self._jac_indices, self._jac_indptr
+        bounds = indptr[np.minimum(np.arange(n + 1) * nz, n_var)]
+        js = np.repeat(np.arange(n, dtype=np.int32), np.diff(bounds))  # stage of each nonzero
+        col = np.repeat(np.arange(n_var, dtype=np.int32), np.diff(indptr))
+        lo = np.full(ng, n, dtype=np.int32)  # int32 as js: ufunc.at is slow on mixed types
+        hi = np.full(ng, -1, dtype=np.int32)
+        np.minimum.at(lo, jr, js)
+        np.maximum.at(hi, jr, js)
         empty = hi < 0
-        if np.any(empty & np.asarray(nlp.equality, dtype=bool)):
+        equality = np.asarray(nlp.equality, dtype=bool)
+        if np.any(empty & equality):
             msg = f"solver: 'riccati': {nlp.label} has equality rows without variables"
             raise SolverError(msg)
         span = hi - lo
@@ -133,80 +186,76 @@ class StageStructure:
             raise SolverError(msg)
         gap = span == 1
         # gap rows: the one entry in stage k+1 names the state the row defines
-        nxt = gap[jr] & (col_stage[jc] == hi[jr])
-        per_row = np.bincount(jr[nxt], minlength=ng)[gap]
-        if np.any(col_local[jc[nxt]] >= nx) or np.any(per_row != 1):
+        on_gap = gap[jr]
+        nxt = on_gap & (js == hi[jr])
+        self._next_nz = np.flatnonzero(nxt)  # their Jacobian entries must be 1
+        r_next = jr[self._next_nz]
+        s_next = col[self._next_nz] - js[self._next_nz] * nz  # the state of stage k+1
+        per_row = np.bincount(r_next, minlength=ng)[gap]
+        if np.any(s_next >= nx) or np.any(per_row != 1):
             msg = f"solver: 'riccati': the gap rows of {nlp.label} are not x_k+1 = F(z_k)"
             raise SolverError(msg)
         self.gap_rows = np.full((n - 1, nx), -1, dtype=np.int64)
-        self.gap_rows[lo[jr[nxt]], col_local[jc[nxt]]] = jr[nxt]
-        if np.any(self.gap_rows < 0) or np.unique(self.gap_rows).size != self.gap_rows.size:
+        self.gap_rows[lo[r_next], s_next] = r_next
+        # each gap row fills one entry: all filled and as many rows as entries = one each
+        if np.any(self.gap_rows < 0) or r_next.size != self.gap_rows.size:
             msg = f"solver: 'riccati': not every state of {nlp.label} has one gap row"
             raise SolverError(msg)
-        self._next_nz = np.flatnonzero(nxt)  # their Jacobian entries must be 1
         row_state = np.full(ng, -1, dtype=np.int64)
         row_state[self.gap_rows.reshape(-1)] = np.tile(np.arange(nx), n - 1)
-        here = gap[jr] & ~nxt
-        self._d_src = np.flatnonzero(here)
-        self._d_dst = (lo[jr[here]] * nx + row_state[jr[here]]) * nz + col_local[jc[here]]
+        del r_next, s_next, per_row
+        on_gap &= ~nxt
+        d_src = np.flatnonzero(on_gap)
+        del on_gap, nxt
+        r = jr[d_src]
+        d_dst = (lo[r].astype(np.int64) * nx + row_state[r]) * nz
+        d_dst += col[d_src] - js[d_src] * nz
+        del r, row_state
+        # the per-iteration scatter maps as int32 where they fit (numpy indexes with
+        # int32 in buffered chunks, no full-length intp copy)
+        self._d_src = _compact(d_src, jr.size)
+        self._d_dst = _compact(d_dst, (n - 1) * nx * nz)
+        del d_src, d_dst
         local = (span == 0) & ~empty
-        equality = np.asarray(nlp.equality, dtype=bool)
+        lo64 = lo.astype(np.int64)
         self.eq_rows = np.flatnonzero(local & equality)
-        self.eq_stage = lo[self.eq_rows]
+        self.eq_stage = lo64[self.eq_rows]
         self.in_rows = np.flatnonzero(local & ~equality)
-        self.in_stage = lo[self.in_rows]
+        self.in_stage = lo64[self.in_rows]
         pos = np.full(ng, -1, dtype=np.int64)
         pos[self.eq_rows] = np.arange(self.eq_rows.size)
         pos[self.in_rows] = np.arange(self.in_rows.size)
-        is_eq = local[jr] & equality[jr]
-        is_in = local[jr] & ~equality[jr]
-        self._eq_src = np.flatnonzero(is_eq)
-        self._eq_dst = pos[jr[is_eq]] * nz + col_local[jc[is_eq]]
-        self._in_src = np.flatnonzero(is_in)
-        self._in_dst = pos[jr[is_in]] * nz + col_local[jc[is_in]]
-        # Hessian (upper triangle) -> full stage blocks
+        kind = np.zeros(ng, dtype=np.int8)  # 1: local equality, 2: local inequality
+        kind[self.eq_rows] = 1
+        kind[self.in_rows] = 2
+        kind_nz = kind[jr]
+        self._eq_src = np.flatnonzero(kind_nz == 1)
+        self._eq_dst = pos[jr[self._eq_src]] * nz + (col[self._eq_src] - js[self._eq_src] * nz)
+        in_src = np.flatnonzero(kind_nz == 2)
+        self._in_src = _compact(in_src, jr.size)
+        self._in_dst = _compact(pos[jr[in_src]] * nz + (col[in_src] - js[in_src] * nz), ng * nz)
+
+    def _read_hessian(self, nlp: Nlp) -> None:
+        """The general Hessian maps (any block-diagonal pattern), from its triplets.
+
+        Raises:
+            SolverError: the Hessian couples stages.
+        """
+        n, nz = self.n, self.nz
+        col_stage = np.minimum(np.arange(self.n_var) // nz, n - 1)
+        col_local = np.arange(self.n_var) - col_stage * nz
         hs = nlp.hess_lag.sparsity_out(0)
         hr, hc = (np.asarray(v, dtype=np.int64) for v in hs.get_triplet())
         if np.any(col_stage[hr] != col_stage[hc]):
             msg = f"solver: 'riccati': the Hessian of {nlp.label} couples stages"
             raise SolverError(msg)
-        st = col_stage[hr]
+        flat = col_stage[hr] * nz * nz
         up = col_local[hr] * nz + col_local[hc]
         low = col_local[hc] * nz + col_local[hr]
         off = hr != hc
-        # Block diagonal in CSC order: stage k's nonzeros are contiguous; when every
-        # stage but the last has the same pattern, one small per-block map serves all.
-        counts = np.bincount(st, minlength=n)
-        nnzb = int(counts[0])
-        m = nnzb * (n - 1)
-        self._h_block: _BlockMaps | None = None
-        if (
-            np.all(np.diff(st) >= 0)
-            and np.all(counts[:-1] == nnzb)
-            and np.all(up[:m].reshape(n - 1, nnzb) == up[:nnzb])
-        ):
-            off_b, off_l = np.flatnonzero(off[:nnzb]), np.flatnonzero(off[m:])
-            i32 = np.int32
-            self._h_block = (
-                up[:nnzb].astype(i32),
-                low[:nnzb][off_b].astype(i32),
-                off_b.astype(i32),
-                up[m:],
-                low[m:][off_l],
-                off_l,
-            )
-        if self._h_block is None:  # the general (larger) maps only when needed
-            flat = st * nz * nz
-            self._h_up = flat + up
-            self._h_off = np.flatnonzero(off)
-            self._h_low = flat[off] + low[off]
-        self._grad_f = _Evaluator(nlp.grad_f)
-        self._jac_g = _Evaluator(nlp.jac_g)
-        self._hess = _Evaluator(nlp.hess_lag)
-        self._fg = _Evaluator(ca.Function("rms_fg", [nlp.x, nlp.p], [nlp.f, nlp.g]))
-        self._checked_gaps = False
-        self._h_buffer: NDArray[np.float64] | None = None
-        self._ab_buffer: NDArray[np.float64] | None = None
+        self._h_up = flat + up
+        self._h_off = np.flatnonzero(off)
+        self._h_low = flat[off] + low[off]
 
     def stage_view(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """(n, nz) stage blocks of a variable vector (the last stage's control part 0)."""
@@ -239,11 +288,13 @@ class StageStructure:
                 msg = "solver: 'riccati': the gap rows' coefficient of x_k+1 is not 1"
                 raise SolverError(msg)
             self._checked_gaps = True
+            self._next_nz = self._next_nz[:0]  # checked once per structure: not needed again
         n, nx, nz = self.n, self.nx, self.nz
         if self._ab_buffer is None:  # reused: the pattern is fixed, the rest stays 0
             self._ab_buffer = np.zeros((n - 1) * nx * nz)
         AB = self._ab_buffer
-        AB[self._d_dst] = -jd[self._d_src]
+        d = jd[self._d_src]  # one temporary, negated in place
+        AB[self._d_dst] = np.negative(d, out=d)
         g_eq = np.zeros(self.eq_rows.size * nz)
         g_eq[self._eq_dst] = jd[self._eq_src]
         j_in = np.zeros(self.in_rows.size * nz)
