@@ -22,7 +22,9 @@ from rms_planner.ocp.outcome import (
     AUTO_SCALE_MAX,
     RESCALE_MAX,
     RESCALE_OVERSHOOT,
+    failing,
     rescale_factor,
+    with_unmet,
 )
 from rms_planner.ocp.problem import Nlp
 from rms_planner.ocp.solve import solve_nlp
@@ -213,3 +215,14 @@ def robot():
     from rms_planner.robot.model import load_robot
 
     return load_robot()
+
+
+def test_the_failing_tests_and_their_text() -> None:
+    tests = [("a", float("nan"), 1.0), ("b", 0.5, 1.0), ("c", 2.0, 1.0), ("d", 2.6e-7, 2.5e-7)]
+    assert [name for name, _, _ in failing(tests)] == ["a", "c", "d"]  # NaN fails
+    text = with_unmet("Maximum_Iterations_Exceeded", failing(tests))
+    assert text == (
+        "Maximum_Iterations_Exceeded: a nan > 1.00e+00; c 2.00e+00 > 1.00e+00; "
+        "d 2.60e-07 > 2.50e-07"
+    )
+    assert with_unmet("Solve_Succeeded", []) == "Solve_Succeeded"

@@ -260,7 +260,9 @@ def _hessian(
     """The Lagrangian's Hessian: one block per stage (upper triangles)."""
     n, nx = ix.n, ix.nx
     block = library.hess.sparsity_out(0)
-    assert block.is_triu()
+    if not block.is_triu():  # the prefix cast below relies on it
+        msg = "full: the stage Hessian must be an upper triangle"
+        raise ValueError(msg)
     # The stage block's nonzeros as a dense column: the map's output is then dense, whose
     # sparsity CasADi makes far faster than the repeated block pattern (50 000 stages).
     args = library.hess.mx_in()

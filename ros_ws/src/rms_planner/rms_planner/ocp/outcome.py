@@ -107,16 +107,21 @@ UnmetTest = tuple[str, float, float]
 """One convergence test a solve did not pass at its last iterate: (name, value, bound)."""
 
 
+def failing(tests: list[UnmetTest]) -> list[UnmetTest]:
+    """The tests whose value is not within its bound (a NaN value fails)."""
+    return [t for t in tests if not t[1] <= t[2]]
+
+
 def with_unmet(status: str, unmet: list[UnmetTest]) -> str:
     """The status of a solve that did not converge, with the tests its last iterate fails.
 
-    ``Maximum_Iterations_Exceeded: dual infeasibility 3.1e-03 > 1e-06; complementarity
-    2.0e-05 > 1e-06`` (the solver's own status unchanged where every test passes, or
+    ``Maximum_Iterations_Exceeded: dual infeasibility 3.10e-03 > 1.00e-06; complementarity
+    2.00e-05 > 1.00e-06`` (the solver's own status unchanged where every test passes, or
     none could be evaluated).
     """
     if not unmet:
         return status
-    parts = "; ".join(f"{name} {value:.1e} > {bound:.0e}" for name, value, bound in unmet)
+    parts = "; ".join(f"{name} {value:.2e} > {bound:.2e}" for name, value, bound in unmet)
     return f"{status}: {parts}"
 
 
@@ -173,6 +178,7 @@ __all__ = [
     "ProgressInfo",
     "SolveOutcome",
     "UnmetTest",
+    "failing",
     "infeasibility",
     "rescale_factor",
     "with_unmet",

@@ -5,9 +5,9 @@ factors, ``riccati`` its stage blocks (Hessian, Jacobian, Riccati matrices), FAT
 stage matrices, CasADi the expanded functions. Measured here (peak resident memory of the
 process during the plan, ``bench``'s ``peak_rss_mb``): about 1-2.7 kB per NLP variable
 for IPOPT (overtaking 12 / 24 / 48 s, thesis and vestibular cost, 28 k to 172 k
-variables) and 2.7 kB per variable at 1.4 M variables (the 600 s ride: 3.6 GB); 1.9 kB
-for ``riccati`` there (2.6 GB, of which about 0.55 GB is the NLP's construction, held
-through the solve; 0.85 GB at most while it is built). One estimate serves all solvers.
+variables) and 2.7 kB per variable at 1.4 M variables (the 600 s ride: 3.6 GB); 1.8 kB
+for ``riccati`` there (2421 MB; its peak comes during the iterations, not while the NLP
+and its stage structure are built). One estimate serves all solvers.
 :func:`check_memory` refuses a plan whose estimate, at :data:`BYTES_PER_VARIABLE`, exceeds
 the memory the system has available, with a message that says how long a reference fits,
 instead of letting the process be killed half-way.

@@ -317,7 +317,7 @@ class _Solver:
             )
             return out, 1
         self.fallbacks += 1
-        out = _solve(nlp, x0, self.model, warm=True)
+        out = _solve(nlp, x0, self.model, warm=self.warm)
         it.initialise(nlp, out.x)
         return out, out.iterations + 1
 
@@ -403,7 +403,7 @@ def run_receding(
             infeas.append(outcome.infeasibility)
             rest.append(float(np.max(np.abs(z[-1, np.r_[lay.qd, lay.a]]))))
             conv.append(outcome.success)
-            statuses.add(outcome.status)
+            statuses.add(outcome.status.partition(": ")[0])  # the solver's word, not the tests
             info = ProgressInfo(
                 len(times) - 1, float(outcome.objective), float(outcome.infeasibility), times[-1]
             )

@@ -58,6 +58,7 @@ from rms_planner.ocp.outcome import (
     ProgressInfo,
     SolveOutcome,
     UnmetTest,
+    failing,
     infeasibility,
     with_unmet,
 )
@@ -447,7 +448,7 @@ def ipopt_unmet(
     point: tuple[NDArray[np.float64], NDArray[np.float64]],
     tolerance: float,
 ) -> list[UnmetTest]:
-    """The convergence tests IPOPT's last iterate fails: name, value, bound.
+    """Indicators of the convergence tests IPOPT's last iterate fails: name, value, bound.
 
     The dual infeasibility and the barrier parameter are IPOPT's own (its iteration
     record); the complementarity products themselves are not returned (CasADi gives the
@@ -468,7 +469,7 @@ def ipopt_unmet(
         values = record.get(key, [])
         if len(values):
             tests.append((name, float(values[-1]), tolerance))
-    return [t for t in tests if t[1] > t[2]]
+    return failing(tests)
 
 
 def bound_count(nlp: Nlp) -> int:

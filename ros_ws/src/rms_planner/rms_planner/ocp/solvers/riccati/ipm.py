@@ -65,6 +65,7 @@ from rms_planner.ocp.outcome import (
     ProgressInfo,
     SolveOutcome,
     UnmetTest,
+    failing,
     infeasibility,
     rescale_factor,
     with_unmet,
@@ -293,14 +294,7 @@ def _stop(
     opt: _Optimality, iteration: int, settings: IpmSettings, t0: float
 ) -> tuple[str, bool] | None:
     """The convergence test and the limits: (status, success), or None to go on."""
-    e0 = max(opt.dual_inf / opt.s_d, opt.primal_inf, opt.compl_inf / opt.s_c)
-    tol = settings.tol
-    if (
-        e0 <= tol
-        and opt.viol <= tol
-        and opt.compl_inf <= COMPL_INF_TOL
-        and opt.dual_inf <= DUAL_INF_TOL
-    ):
+    if not _unmet(opt, settings):
         return _CONVERGED
     if iteration >= settings.max_iterations:
         return "Maximum_Iterations_Exceeded", False
@@ -310,7 +304,12 @@ def _stop(
 
 
 def _unmet(opt: _Optimality, settings: IpmSettings) -> list[UnmetTest]:
-    """The convergence tests of :func:`_stop` the iterate fails: name, value, bound."""
+    """IPOPT's convergence tests the iterate fails (none: converged): name, value, bound.
+
+    The scaled optimality error ``E_0`` (its dual, primal and complementarity parts) and
+    the constraint violation within ``tol``, the unscaled complementarity within 1e-4 and
+    dual infeasibility within 1.
+    """
     tol = settings.tol
     tests = [
         ("dual infeasibility", opt.dual_inf / opt.s_d, tol),
@@ -319,7 +318,7 @@ def _unmet(opt: _Optimality, settings: IpmSettings) -> list[UnmetTest]:
         ("complementarity", opt.compl_inf / opt.s_c, tol),
         ("complementarity (unscaled)", opt.compl_inf, COMPL_INF_TOL),
     ]
-    return [t for t in tests if t[1] > t[2]]
+    return failing(tests)
 
 
 def _update_barrier(state: _State, opt: _Optimality, mu_min: float) -> float:
