@@ -17,6 +17,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -261,6 +262,38 @@ class PlanningProblem:
         return np.asarray(self.initial_guess[0][0], dtype=np.float64)
 
 
+class _SetUp(NamedTuple):
+    """The validated request, prepared (:func:`_set_up`); ``started``: the set-up's start."""
+
+    robot: RobotModel
+    q_start: NDArray[np.float64]
+    started: float
+    prep: PreparedReference
+    perception: _Perception
+    layout: StageLayout
+    vestibular: VestibularCostSpec | None
+
+
+def _set_up(
+    reference: MotionReference, options: PlannerOptions, robot: RobotModel | None
+) -> _SetUp:
+    """Check the request (raising as :func:`plan`), prepare the reference and perception."""
+    if not isinstance(reference, MotionReference):
+        msg = f"reference: expected a MotionReference, got {type(reference).__name__}"
+        raise MotionReferenceError(msg)
+    if not isinstance(options, PlannerOptions):
+        msg = f"options: expected PlannerOptions, got {type(options).__name__}"
+        raise OptionsError(msg)
+    robot = load_robot() if robot is None else robot
+    validate_options(options, robot, n_samples=reference.n_samples)
+    q_start = start_configuration(options, robot)
+    started = time.perf_counter()
+    prep = prepare_reference(reference)
+    perception = _perception(options, prep)
+    layout, vestibular = stage_layout(options, perception.parameters, perception.model)
+    return _SetUp(robot, q_start, started, prep, perception, layout, vestibular)
+
+
 def build_problem(
     reference: MotionReference,
     options: PlannerOptions = PlannerOptions(),  # noqa: B008
@@ -280,20 +313,9 @@ def build_problem(
     Raises:
         MotionReferenceError, OptionsError: as :func:`plan`.
     """
-    if not isinstance(reference, MotionReference):
-        msg = f"reference: expected a MotionReference, got {type(reference).__name__}"
-        raise MotionReferenceError(msg)
-    if not isinstance(options, PlannerOptions):
-        msg = f"options: expected PlannerOptions, got {type(options).__name__}"
-        raise OptionsError(msg)
-    if robot is None:
-        robot = load_robot()
-    validate_options(options, robot, n_samples=reference.n_samples)
-    q_start = start_configuration(options, robot)
-    t_setup = time.perf_counter()
-    prep = prepare_reference(reference)
-    perception = _perception(options, prep)
-    layout, vestibular = stage_layout(options, perception.parameters, perception.model)
+    robot, q_start, t_setup, prep, perception, layout, vestibular = _set_up(
+        reference, options, robot
+    )
     knots = options.bspline_knots if options.discretisation == "bspline" else None
     n = reference.n_samples
     most_knots = 0 if knots is None else (2 * knots + 1 if options.bspline_refine else knots)
@@ -434,16 +456,9 @@ def _plan_receding(
     progress: Callable[[ProgressInfo], None] | None,
 ) -> PlanResult:
     """``planning: receding``: the ride window by window (:mod:`rms_planner.offline.receding`)."""
-    if not isinstance(reference, MotionReference):
-        msg = f"reference: expected a MotionReference, got {type(reference).__name__}"
-        raise MotionReferenceError(msg)
-    robot = load_robot() if robot is None else robot
-    validate_options(options, robot, n_samples=reference.n_samples)
-    q_start = start_configuration(options, robot)
-    t_setup = time.perf_counter()
-    prep = prepare_reference(reference)
-    perception = _perception(options, prep)
-    layout, vestibular = stage_layout(options, perception.parameters, perception.model)
+    robot, q_start, t_setup, prep, perception, layout, vestibular = _set_up(
+        reference, options, robot
+    )
     w = min(samples(options.receding_window_s, prep.dt_s) + 1, reference.n_samples)
     check_memory((w - 1) * layout.nz + layout.nx, n_samples=w)
     library = _library(robot, layout, vestibular)
