@@ -17,6 +17,7 @@ import re
 import casadi as ca
 import numpy as np
 import pytest
+from _stage_nlp import stage_nlp
 from rms_planner.errors import OptionsError
 from rms_planner.ocp.outcome import (
     AUTO_SCALE_MAX,
@@ -42,40 +43,22 @@ OPTIMUM = EPS * (1.0 + 0.9**2 + 0.8**2 + 0.7**2 + 3 * U_MAX**2)
 def _bounded_nlp() -> Nlp:
     """The NLP of the module docstring; variables ``[x0, u0, x1, u1, x2, u2, x3]``."""
     x = ca.MX.sym("x", N_VAR)
-    p = ca.MX.sym("p", 1)
     states = [x[NZ * k] for k in range(N)]
     controls = [x[NZ * k + 1] for k in range(N - 1)]
     f = EPS * (ca.sumsqr(ca.vertcat(*states) - 2.0) + ca.sumsqr(ca.vertcat(*controls)))
     g = ca.vertcat(states[0], *[states[k + 1] - states[k] - controls[k] for k in range(N - 1)])
-    lam_f, lam_g = ca.MX.sym("lam_f", 1), ca.MX.sym("lam_g", g.numel())
-    hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])
     lbx, ubx = np.full(N_VAR, -np.inf), np.full(N_VAR, np.inf)
     lbx[1::NZ], ubx[1::NZ] = -U_MAX, U_MAX
-    return Nlp(
-        x=x,
-        p=p,
-        f=f,
-        g=g,
-        grad_f=ca.Function("bounded_grad_f", [x, p], [f, ca.gradient(f, x)]),
-        jac_g=ca.Function("bounded_jac_g", [x, p], [g, ca.jacobian(g, x)]),
-        hess_lag=ca.Function("bounded_hess", [x, p, lam_f, lam_g], [hess]),
-        lbx=lbx,
-        ubx=ubx,
-        lbg=np.array([1.0] + [0.0] * (N - 1)),
-        ubg=np.array([1.0] + [0.0] * (N - 1)),
+    rows = np.array([1.0] + [0.0] * (N - 1))
+    return stage_nlp(
+        x,
+        f,
+        g,
+        sizes=(N, NX, NZ),
+        bounds=(lbx, ubx, rows, rows.copy()),
         equality=[True] * N,
-        unpack=lambda xv: ((xv, xv, xv), 1.0, 1.0),
-        pack=lambda traj, a, b: np.asarray(traj[0]),
+        start_row=0,
         label="bounded",
-        stage_structure=True,
-        n_free=N_VAR,
-        coefficients=lambda xv: np.zeros((0, 1)),
-        start_rows=np.array([0]),
-        rate_rows=np.zeros((N - 1, 0), dtype=int),
-        rate_stages=np.zeros(0, dtype=int),
-        n_samples=N,
-        p_value=np.zeros(1),
-        stage_sizes=(NX, NZ),
     )
 
 

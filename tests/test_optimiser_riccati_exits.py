@@ -20,6 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from _stage_nlp import stage_nlp
 from rms_planner.errors import SolverError
 from rms_planner.ocp.problem import Nlp
 from rms_planner.ocp.solve import solve_nlp
@@ -32,40 +33,21 @@ N_VAR = (N - 1) * NZ + NX
 def _tiny_nlp(*, start: float, curvature: float = 1.0, gradient_offset: float = 0.0) -> Nlp:
     """The NLP of the module docstring; variables ``[x0, u0, x1, u1, x2, u2, x3]``."""
     x = ca.MX.sym("x", N_VAR)
-    p = ca.MX.sym("p", 1)
     states = [x[NZ * k] for k in range(N)]
     controls = [x[NZ * k + 1] for k in range(N - 1)]
     f = curvature * ca.sumsqr(x)
     g = ca.vertcat(states[0], *[states[k + 1] - states[k] - controls[k] for k in range(N - 1)])
-    lam_f, lam_g = ca.MX.sym("lam_f", 1), ca.MX.sym("lam_g", g.numel())
-    grad = ca.gradient(f, x) + gradient_offset
-    hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])
-    n_g = int(g.numel())
-    return Nlp(
-        x=x,
-        p=p,
-        f=f,
-        g=g,
-        grad_f=ca.Function("tiny_grad_f", [x, p], [f, grad]),
-        jac_g=ca.Function("tiny_jac_g", [x, p], [g, ca.jacobian(g, x)]),
-        hess_lag=ca.Function("tiny_hess", [x, p, lam_f, lam_g], [hess]),
-        lbx=np.full(N_VAR, -np.inf),
-        ubx=np.full(N_VAR, np.inf),
-        lbg=np.array([start] + [0.0] * (N - 1)),
-        ubg=np.array([start] + [0.0] * (N - 1)),
-        equality=[True] * n_g,
-        unpack=lambda xv: ((xv, xv, xv), 1.0, 1.0),
-        pack=lambda traj, a, b: np.asarray(traj[0]),
+    rows = np.array([start] + [0.0] * (N - 1))
+    return stage_nlp(
+        x,
+        f,
+        g,
+        sizes=(N, NX, NZ),
+        bounds=(np.full(N_VAR, -np.inf), np.full(N_VAR, np.inf), rows, rows.copy()),
+        equality=[True] * int(g.numel()),
+        start_row=0,
         label="tiny",
-        stage_structure=True,
-        n_free=N_VAR,
-        coefficients=lambda xv: np.zeros((0, 1)),
-        start_rows=np.array([0]),
-        rate_rows=np.zeros((N - 1, 0), dtype=int),
-        rate_stages=np.zeros(0, dtype=int),
-        n_samples=N,
-        p_value=np.zeros(1),
-        stage_sizes=(NX, NZ),
+        gradient_offset=gradient_offset,
     )
 
 

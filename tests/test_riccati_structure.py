@@ -13,6 +13,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from _stage_nlp import stage_nlp
 from rms_planner.errors import SolverError
 from rms_planner.ocp.problem import Nlp
 from rms_planner.ocp.solvers.riccati.structure import StageStructure
@@ -28,7 +29,6 @@ P = np.zeros(1)
 
 def _nlp(f: ca.MX, extra_rows: list[ca.MX] | None = None, *, skip_gap: int | None = None) -> Nlp:
     """The NLP of the module docstring with objective ``f``; ``extra_rows`` are equalities."""
-    x, p = X, ca.MX.sym("p", 1)
     gaps = [
         STATES[k + 1] - STATES[k] - CONTROLS[k] ** 2
         for k in reversed(range(N - 1))
@@ -38,33 +38,21 @@ def _nlp(f: ca.MX, extra_rows: list[ca.MX] | None = None, *, skip_gap: int | Non
     extra = extra_rows or []
     g = ca.vertcat(*gaps, STATES[0], *local_in, *extra)
     equality = [True] * (len(gaps) + 1) + [False] * len(local_in) + [True] * len(extra)
-    lam_f, lam_g = ca.MX.sym("lam_f", 1), ca.MX.sym("lam_g", g.numel())
-    hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])
-    return Nlp(
-        x=x,
-        p=p,
-        f=f,
-        g=g,
-        grad_f=ca.Function("s_grad_f", [x, p], [f, ca.gradient(f, x)]),
-        jac_g=ca.Function("s_jac_g", [x, p], [g, ca.jacobian(g, x)]),
-        hess_lag=ca.Function("s_hess", [x, p, lam_f, lam_g], [hess]),
-        lbx=np.full(N_VAR, -np.inf),
-        ubx=np.full(N_VAR, np.inf),
-        lbg=np.where(equality, 0.0, -np.inf),
-        ubg=np.where(equality, 0.0, 1.0),
+    bounds = (
+        np.full(N_VAR, -np.inf),
+        np.full(N_VAR, np.inf),
+        np.where(equality, 0.0, -np.inf),
+        np.where(equality, 0.0, 1.0),
+    )
+    return stage_nlp(
+        X,
+        f,
+        g,
+        sizes=(N, NX, NZ),
+        bounds=bounds,
         equality=equality,
-        unpack=lambda xv: ((xv, xv, xv), 1.0, 1.0),
-        pack=lambda traj, a, b: np.asarray(traj[0]),
+        start_row=len(gaps),
         label="small",
-        stage_structure=True,
-        n_free=N_VAR,
-        coefficients=lambda xv: np.zeros((0, 1)),
-        start_rows=np.array([len(gaps)]),
-        rate_rows=np.zeros((N - 1, 0), dtype=int),
-        rate_stages=np.zeros(0, dtype=int),
-        n_samples=N,
-        p_value=P,
-        stage_sizes=(NX, NZ),
     )
 
 
