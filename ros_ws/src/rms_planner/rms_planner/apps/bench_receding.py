@@ -9,16 +9,21 @@ full-horizon cost, no slower than the full solve, at most 1 GB on ``horizon_600s
 * case ``horizon_600s``: the overtaking at 10 m/s repeated 50 times (10 minutes,
   50 001 samples; ``bench --case horizon_600s``'s reference);
 * case ``country_road_30min``: the two-minute ``country_road_120s`` ride repeated 15
-  times (30 minutes, 150 001 samples).
+  times (30 minutes, 150 001 samples);
+* case ``horizon_24s``: the overtaking twice (2 001 samples), the smoke test's case.
 
 Weights alpha = beta = 0.3, gamma = 0.8, the start pose fixed (``bench``'s fixed
-setting), ``--objective-scale`` for every plan (full and receding alike). Each line has
+setting), ``--objective-scale`` and ``--optimality-gap`` for every plan (full and receding
+alike: each window is solved with them). Each line has
 ``case``, ``planning``, ``window_s``, ``step_s``, ``cost``, ``objective``, ``success``,
 ``status``, ``violations``, ``iterations``, ``solve_time_s``, ``setup_time_s``,
 ``wall_time_s`` (the whole ``plan`` call), ``peak_rss_mb`` (sampled every 10 ms during the
 plan, :class:`~rms_planner.apps.bench.PeakRss`) and ``max_rss_mb`` (the process's
-high-water mark, ``getrusage``), and for the full-horizon line of the same run the
-receding lines' ``cost_gap`` to it. Timings are wall-clock on this machine.
+high-water mark, ``getrusage``), and with ``--full`` the receding lines' ``cost_gap`` to
+the full-horizon plan of the same run. The receding plans run first and the full one
+last (its line printed first), so their memory figures do not include the full plan's
+(whose NLP stays cached in the process); the full line's ``max_rss_mb`` is the run's.
+Timings are wall-clock on this machine.
 """
 
 from __future__ import annotations
@@ -38,13 +43,15 @@ from rms_planner.offline.options import PlannerOptions
 from rms_planner.reference.model import MotionReference
 from rms_planner.robot.model import load_robot
 
-CASES: tuple[str, ...] = ("horizon_600s", "country_road_30min")
+CASES: tuple[str, ...] = ("horizon_600s", "country_road_30min", "horizon_24s")
 
 
 def case_reference(case: str) -> MotionReference:
     """The ride of a case (module docstring)."""
     if case == "horizon_600s":
         return repeated(shipped_reference("overtaking_10mps"), 50, case)
+    if case == "horizon_24s":
+        return repeated(shipped_reference("overtaking_10mps"), 2, case)
     return repeated(shipped_reference("country_road_120s"), 15, case)
 
 
@@ -76,6 +83,7 @@ def _plan_line(
         "window_s": options.receding_window_s if receding else None,
         "step_s": options.receding_step_s if receding else None,
         "objective_scale": options.objective_scale,
+        "optimality_gap": options.optimality_gap,
         "n_samples": reference.n_samples,
         "cost": float(result.cost),
         "objective": float(result.objective),
@@ -102,6 +110,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--window", type=float, action="append", help="window, s (repeatable)")
     parser.add_argument("--step", type=float, action="append", help="step, s (one per window)")
     parser.add_argument("--objective-scale", type=float, default=1.0)
+    parser.add_argument(
+        "--optimality-gap", type=float, default=None, help="the certificate (every plan)"
+    )
     parser.add_argument("--full", action="store_true", help="plan the full horizon first")
     parser.add_argument("--progress", action="store_true", help="a line per window on stderr")
     args = parser.parse_args(argv)
@@ -110,21 +121,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     if len(steps) != len(windows):
         parser.error("--step: one per --window")
     reference = case_reference(args.case)
-    base = PlannerOptions(alpha=0.3, beta=0.3, gamma=0.8, objective_scale=args.objective_scale)
-    ok = True
-    full_cost = None
-    if args.full:
-        line = _plan_line(args.case, reference, base, progress=args.progress)
-        full_cost = line["cost"]
-        print(json.dumps(line), flush=True)
-        ok = ok and line["success"] and line["violations"] == 0
+    base = PlannerOptions(
+        alpha=0.3,
+        beta=0.3,
+        gamma=0.8,
+        objective_scale=args.objective_scale,
+        optimality_gap=args.optimality_gap,
+    )
+    lines: list[dict[str, Any]] = []
     for window, step in zip(windows, steps, strict=True):
         options = replace(base, planning="receding", receding_window_s=window, receding_step_s=step)
-        line = _plan_line(args.case, reference, options, progress=args.progress)
-        if full_cost is not None:
-            line["cost_gap"] = (line["cost"] - full_cost) / full_cost
-        print(json.dumps(line), flush=True)
-        ok = ok and line["success"] and line["violations"] == 0
+        lines.append(_plan_line(args.case, reference, options, progress=args.progress))
+        if not args.full:  # else held for their cost_gap
+            print(json.dumps(lines[-1]), flush=True)
+    if args.full:
+        full = _plan_line(args.case, reference, base, progress=args.progress)
+        for line in lines:
+            line["cost_gap"] = (line["cost"] - full["cost"]) / full["cost"]
+        for line in [full, *lines]:
+            print(json.dumps(line), flush=True)
+        lines.append(full)
+    ok = all(line["success"] and line["violations"] == 0 for line in lines)
     return 0 if ok else 1
 
 

@@ -244,6 +244,7 @@ def _solve(nlp: Nlp, x0: NDArray[np.float64], model: WindowModel, *, warm: bool)
         tolerance=model.tolerance,
         warm=warm,
         objective_scale=model.objective_scale,
+        optimality_gap=model.optimality_gap,
     )
 
 
@@ -485,6 +486,7 @@ def window_model(
         tolerance=options.tolerance,
         max_iterations=options.max_iterations,
         objective_scale=options.objective_scale,
+        optimality_gap=options.optimality_gap,
     )
 
 

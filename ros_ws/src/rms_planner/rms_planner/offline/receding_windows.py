@@ -42,6 +42,8 @@ class WindowModel:
         tolerance: the converged solve's tolerance.
         max_iterations: the converged solve's iteration limit.
         objective_scale: the objective's factor inside the solver.
+        optimality_gap: the converged solve's certificate (``optimality_gap``; None: the
+            solver's default, :data:`~rms_planner.ocp.outcome.DEFAULT_OPTIMALITY_GAP`).
         rti_mu: the real-time iteration's fixed barrier parameter (its scaled units).
         rti_objective_scale: the objective's factor inside the real-time iteration.
         rti_backoff: the real-time iteration's back-off of the rate bound (relative).
@@ -57,6 +59,7 @@ class WindowModel:
     tolerance: float = 1e-6
     max_iterations: int = 500
     objective_scale: float = 1.0
+    optimality_gap: float | None = None
     rti_mu: float = DEFAULT_MU
     rti_objective_scale: float = 1.0
     rti_backoff: float = DEFAULT_BACKOFF
@@ -140,7 +143,9 @@ class Windows:
         """The window's NLP: the cached structure of its length with this data.
 
         The start state's own bounds are dropped (its rows fix it; the committed state
-        may lie on a bound to rounding).
+        may lie on a bound to rounding). They are found by the layout's stage slices: the
+        variables are ordered stage by stage (``Nlp.stage_sizes``), so stage 0's ``q``,
+        ``qd`` and ``a`` are those slices of the vector's first ``nz`` entries.
         """
         n = data.prep.n_samples
         base = self.structures.get(n)
@@ -153,6 +158,9 @@ class Windows:
                 optimise_start=False,
                 filter_dynamics=m.filter_dynamics,
             )
+            if built.stage_sizes != (self.layout.nx, self.layout.nz):
+                msg = "receding: a window's NLP must be ordered stage by stage"
+                raise ValueError(msg)
             lay = self.layout
             lbx, ubx = built.lbx.copy(), built.ubx.copy()
             for part in (lay.q, lay.qd, lay.a):

@@ -38,10 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rms_planner.errors import SolverError
 from rms_planner.ocp.outcome import infeasibility
 from rms_planner.ocp.problem import Nlp
-from rms_planner.ocp.solvers.riccati import stage_qp
 from rms_planner.ocp.solvers.riccati.barrier import BarrierProblem, pushed
 from rms_planner.ocp.solvers.riccati.inertia import solve_step
 from rms_planner.ocp.solvers.riccati.structure import Blocks, StageStructure
@@ -60,9 +58,12 @@ PUSH = 1e-8
 
 DEFAULT_MU = 1e-7
 """The fixed barrier parameter (in the units of the scaled objective). The thesis cost of
-a 1 s MPC window is of order 1e-2; on ``overtaking_10mps`` (``mpc_oracle_1s``, closed
-loop, the full ride's objective) 1e-8, 1e-7 and 1e-6 gave 0.306, 0.267 and 0.300, the
-converged MPC 0.230."""
+a 1 s MPC window is of order 1e-2. The closed loop's thesis cost over the whole ride
+(``mpc_oracle_1s``, back-off 0.2; what ``compare`` reports as the row's cost) with 1e-8 /
+1e-7 / 1e-6: 0.320 / 0.336 / 0.369 on ``overtaking_10mps`` (6 steps not taken with
+1e-6); with 1e-8 / 1e-7: 0.653 / 0.597 on ``overtaking_18mps``, 0.659 / 0.592 on
+``landing_impact``, 0.675 / 0.701 on ``double_lane_change_10mps``: neither is better on
+every bag, 1e-7 is on the larger costs."""
 
 DELTA_DECAY = 0.9
 """The inertia correction's first attempt: this times the last step's ``delta_w``."""
@@ -70,10 +71,14 @@ DELTA_DECAY = 0.9
 DEFAULT_BACKOFF = 0.2
 """The inequality rows' bounds inside the step, tightened by this fraction of their value.
 The rate bound ``|omega|^2 <= T^2`` is nonlinear: at the full step its linearisation
-missed by up to 0.12 T^2 on ``overtaking_10mps``; with back-offs 0.05 / 0.1 / 0.2 the
-steps there were halved 133 / 3 / 0 times, 12 / 0 / 0 not taken (closed-loop objective
-0.262 / 0.261 / 0.267); with 0.2 no step on the six shipped bags needed the converged
-fallback."""
+missed by up to 0.12 T^2 on ``overtaking_10mps``. ``mpc_oracle_1s`` (``mu`` 1e-7), back-off
+0.05 / 0.1 / 0.2 on ``overtaking_10mps``: steps halved 282 / 3 / 3 times, 30 / 0 / 0 not
+taken, closed-loop thesis cost 0.327 / 0.301 / 0.336. 0.1 against 0.2 on the other
+bags: cost 0.555 / 0.597 (``overtaking_18mps``), 0.582 / 0.592 (landing), 0.714 / 0.701
+(lane change 10 m/s), 8.01 / 8.12 (18 m/s), 10.11 / 10.51 (country road), but 290
+halvings and 31 steps not taken on the country road, where 0.2 needs none: with 0.2
+every step on the six shipped bags is taken (at most 3 halvings on a bag) and none needs
+the converged fallback (measured with ``run_receding`` on each bag, oracle, 1 s)."""
 
 
 @dataclass(frozen=True)
@@ -287,20 +292,17 @@ class RealTimeIteration:
         prob.add_outer(H, j_in, sig_s)
         h = st.stage_view(gphi_w)
         prob.add_rows(h, j_in, sig_s * r_in + gphi_s)
-        try:
-            # the first attempt is DELTA_DECAY times the last delta_w (solve_step tries a
-            # third of what it is given): the Hessian changes little from step to step
-            sol, delta, attempts = solve_step(
-                prob,
-                blocks,
-                H,
-                h,
-                delta_last=3.0 * DELTA_DECAY * self.delta_last,
-                regularised_last=self.regularised,
-            )
-        except stage_qp.NotConvex as exc:  # pragma: no cover - solve_step handles it
-            msg = "solver: 'riccati' real-time iteration: the step's QP is not convex"
-            raise SolverError(msg) from exc
+        # the first attempt is DELTA_DECAY times the last delta_w (solve_step tries a third
+        # of what it is given): the Hessian changes little from step to step. solve_step
+        # regularises until the QP is convex, or raises SolverError.
+        sol, delta, attempts = solve_step(
+            prob,
+            blocks,
+            H,
+            h,
+            delta_last=3.0 * DELTA_DECAY * self.delta_last,
+            regularised_last=self.regularised,
+        )
         self.regularised = delta > 0.0
         self.delta_last = delta
         self.qp_solves += attempts
