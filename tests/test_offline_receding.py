@@ -142,17 +142,12 @@ def test_the_windows_are_solved_with_the_plans_certificate(robot, ride) -> None:
     # the certificate moves this small-cost plan (7.9e-5 -> 6.2e-5); one window over the
     # whole ride solved with it is the full plan solved with it
     window = {"planning": "receding", "receding_window_s": 5.0, "receding_step_s": 1.0}
-    plans = {
-        gap: (
-            planner.plan(ride, PlannerOptions(solver="riccati", optimality_gap=gap), robot=robot),
-            planner.plan(ride, PlannerOptions(optimality_gap=gap, **window), robot=robot),
-        )
-        for gap in (0.0, 1.0)
-    }
-    for full, one in plans.values():
-        assert one.cost == pytest.approx(full.cost, rel=1e-4)
-        assert one.iterations == full.iterations
-    assert plans[1.0][1].cost < 0.9 * plans[0.0][1].cost
+    full = planner.plan(ride, PlannerOptions(solver="riccati", optimality_gap=1.0), robot=robot)
+    one = planner.plan(ride, PlannerOptions(optimality_gap=1.0, **window), robot=robot)
+    without = planner.plan(ride, PlannerOptions(optimality_gap=0.0, **window), robot=robot)
+    assert one.cost == pytest.approx(full.cost, rel=1e-4)
+    assert one.iterations == full.iterations > without.iterations
+    assert one.cost < 0.9 * without.cost
 
 
 def test_planning_receding_is_one_verified_plan_no_better_than_the_optimum(robot, ride) -> None:

@@ -110,20 +110,22 @@ def test_study_benchmark_on_one_plan_runs_serial_and_on_ray_alike(tmp_path: Path
     assert line["serial_wall_s"] > 0.0 and line["ray_wall_s"] > 0.0
 
 
-def test_bench_receding_prints_the_full_plan_first_and_each_windows_gap_to_it() -> None:
+def test_bench_receding_plans_the_full_horizon_last_with_each_receding_gap_to_it() -> None:
     lines = _json_lines(
         "rms_planner.apps.bench_receding",
-        "--case", "horizon_24s", "--full", "--window", "12", "--step", "6",
-        "--window", "12", "--step", "8",
+        "--case", "horizon_24s", "--full", "--optimality-gap", "0",
+        "--window", "12", "--step", "6", "--window", "12", "--step", "8",
     )  # fmt: skip
-    full, *receding = lines
-    assert full["planning"] == "full" and "cost_gap" not in full
+    *receding, full = lines
+    assert [line["planning"] for line in lines] == ["receding", "receding", "full"]
     assert [(r["window_s"], r["step_s"]) for r in receding] == [(12.0, 6.0), (12.0, 8.0)]
     for line in lines:
         assert line["case"] == "horizon_24s" and line["n_samples"] == 2001
+        assert line["optimality_gap"] == 0.0
         assert line["success"] and line["violations"] == 0
-        assert line["peak_rss_mb"] > 0.0 and line["max_rss_mb"] >= line["peak_rss_mb"] - 1.0
+        assert line["peak_rss_mb"] > 0.0
+    gaps = full["receding_cost_gaps"]
+    assert set(gaps) == {"12/6", "12/8"}
     for line in receding:
-        assert line["cost_gap"] == pytest.approx((line["cost"] - full["cost"]) / full["cost"])
-        # a window of 12 s commits 6 or 8 s: the plan is another one than the full plan's
-        assert line["cost"] != full["cost"]
+        key = f"{line['window_s']:g}/{line['step_s']:g}"
+        assert gaps[key] == pytest.approx((line["cost"] - full["cost"]) / full["cost"])

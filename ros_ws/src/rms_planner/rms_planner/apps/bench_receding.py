@@ -19,11 +19,13 @@ alike: each window is solved with them). Each line has
 ``status``, ``violations``, ``iterations``, ``solve_time_s``, ``setup_time_s``,
 ``wall_time_s`` (the whole ``plan`` call), ``peak_rss_mb`` (sampled every 10 ms during the
 plan, :class:`~rms_planner.apps.bench.PeakRss`) and ``max_rss_mb`` (the process's
-high-water mark, ``getrusage``), and with ``--full`` the receding lines' ``cost_gap`` to
-the full-horizon plan of the same run. The receding plans run first and the full one
-last (its line printed first), so their memory figures do not include the full plan's
-(whose NLP stays cached in the process); the full line's ``max_rss_mb`` is the run's.
-Timings are wall-clock on this machine.
+high-water mark, ``getrusage``); with ``--full`` the full-horizon plan comes last, its
+line with ``receding_cost_gaps``: each receding plan's relative cost gap to it, keyed
+``"<window>/<step>"``. Each line is printed when its plan ends. Both memory figures are
+the whole process's, so a plan's include what the plans before it left cached (their
+NLP structures): the first line's are its own, and the receding plans run before the
+full one so that none of theirs holds the full plan's NLP. Timings are wall-clock on this
+machine.
 """
 
 from __future__ import annotations
@@ -43,16 +45,20 @@ from rms_planner.offline.options import PlannerOptions
 from rms_planner.reference.model import MotionReference
 from rms_planner.robot.model import load_robot
 
-CASES: tuple[str, ...] = ("horizon_600s", "country_road_30min", "horizon_24s")
+RIDES: dict[str, tuple[str, int]] = {
+    "horizon_600s": ("overtaking_10mps", 50),
+    "country_road_30min": ("country_road_120s", 15),
+    "horizon_24s": ("overtaking_10mps", 2),
+}
+"""Each case's ride: a shipped bag and how often it is repeated (module docstring)."""
+
+CASES: tuple[str, ...] = tuple(RIDES)
 
 
 def case_reference(case: str) -> MotionReference:
     """The ride of a case (module docstring)."""
-    if case == "horizon_600s":
-        return repeated(shipped_reference("overtaking_10mps"), 50, case)
-    if case == "horizon_24s":
-        return repeated(shipped_reference("overtaking_10mps"), 2, case)
-    return repeated(shipped_reference("country_road_120s"), 15, case)
+    bag, times = RIDES[case]
+    return repeated(shipped_reference(bag), times, case)
 
 
 def _window_done(info: ProgressInfo) -> None:
@@ -113,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--optimality-gap", type=float, default=None, help="the certificate (every plan)"
     )
-    parser.add_argument("--full", action="store_true", help="plan the full horizon first")
+    parser.add_argument("--full", action="store_true", help="plan the full horizon too (last)")
     parser.add_argument("--progress", action="store_true", help="a line per window on stderr")
     args = parser.parse_args(argv)
     windows = args.window or [60.0]
@@ -132,14 +138,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     for window, step in zip(windows, steps, strict=True):
         options = replace(base, planning="receding", receding_window_s=window, receding_step_s=step)
         lines.append(_plan_line(args.case, reference, options, progress=args.progress))
-        if not args.full:  # else held for their cost_gap
-            print(json.dumps(lines[-1]), flush=True)
+        print(json.dumps(lines[-1]), flush=True)
     if args.full:
         full = _plan_line(args.case, reference, base, progress=args.progress)
-        for line in lines:
-            line["cost_gap"] = (line["cost"] - full["cost"]) / full["cost"]
-        for line in [full, *lines]:
-            print(json.dumps(line), flush=True)
+        full["receding_cost_gaps"] = {
+            f"{line['window_s']:g}/{line['step_s']:g}": (line["cost"] - full["cost"]) / full["cost"]
+            for line in lines
+        }
+        print(json.dumps(full), flush=True)
         lines.append(full)
     ok = all(line["success"] and line["violations"] == 0 for line in lines)
     return 0 if ok else 1

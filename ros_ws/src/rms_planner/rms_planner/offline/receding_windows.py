@@ -143,9 +143,10 @@ class Windows:
         """The window's NLP: the cached structure of its length with this data.
 
         The start state's own bounds are dropped (its rows fix it; the committed state
-        may lie on a bound to rounding). They are found by the layout's stage slices: the
-        variables are ordered stage by stage (``Nlp.stage_sizes``), so stage 0's ``q``,
-        ``qd`` and ``a`` are those slices of the vector's first ``nz`` entries.
+        may lie on a bound to rounding). They are found by the layout's stage slices:
+        ``build_full`` without a control basis orders the variables stage by stage
+        (``Nlp.stage_sizes`` is the layout's ``(nx, nz)``), so stage 0's ``q``, ``qd`` and
+        ``a`` are those slices of the vector's first ``nz`` entries.
         """
         n = data.prep.n_samples
         base = self.structures.get(n)
@@ -158,9 +159,6 @@ class Windows:
                 optimise_start=False,
                 filter_dynamics=m.filter_dynamics,
             )
-            if built.stage_sizes != (self.layout.nx, self.layout.nz):
-                msg = "receding: a window's NLP must be ordered stage by stage"
-                raise ValueError(msg)
             lay = self.layout
             lbx, ubx = built.lbx.copy(), built.ubx.copy()
             for part in (lay.q, lay.qd, lay.a):

@@ -59,11 +59,11 @@ PUSH = 1e-8
 DEFAULT_MU = 1e-7
 """The fixed barrier parameter (in the units of the scaled objective). The thesis cost of
 a 1 s MPC window is of order 1e-2. The closed loop's thesis cost over the whole ride
-(``mpc_oracle_1s``, back-off 0.2; what ``compare`` reports as the row's cost) with 1e-8 /
-1e-7 / 1e-6: 0.320 / 0.336 / 0.369 on ``overtaking_10mps`` (6 steps not taken with
-1e-6); with 1e-8 / 1e-7: 0.653 / 0.597 on ``overtaking_18mps``, 0.659 / 0.592 on
-``landing_impact``, 0.675 / 0.701 on ``double_lane_change_10mps``: neither is better on
-every bag, 1e-7 is on the larger costs."""
+(``mpc_oracle_1s``, back-off 0.2; what ``compare`` reports as the row's cost; measured
+with ``run_receding`` on each bag) with 1e-8 / 1e-7 / 1e-6: 0.320 / 0.336 / 0.369 on
+``overtaking_10mps`` (6 steps not taken with 1e-6); with 1e-8 / 1e-7: 0.653 / 0.597 on
+``overtaking_18mps``, 0.659 / 0.592 on ``landing_impact``, 0.675 / 0.701 on
+``double_lane_change_10mps``: each is the better one on two of these four bags."""
 
 DELTA_DECAY = 0.9
 """The inertia correction's first attempt: this times the last step's ``delta_w``."""
@@ -71,14 +71,16 @@ DELTA_DECAY = 0.9
 DEFAULT_BACKOFF = 0.2
 """The inequality rows' bounds inside the step, tightened by this fraction of their value.
 The rate bound ``|omega|^2 <= T^2`` is nonlinear: at the full step its linearisation
-missed by up to 0.12 T^2 on ``overtaking_10mps``. ``mpc_oracle_1s`` (``mu`` 1e-7), back-off
-0.05 / 0.1 / 0.2 on ``overtaking_10mps``: steps halved 282 / 3 / 3 times, 30 / 0 / 0 not
-taken, closed-loop thesis cost 0.327 / 0.301 / 0.336. 0.1 against 0.2 on the other
-bags: cost 0.555 / 0.597 (``overtaking_18mps``), 0.582 / 0.592 (landing), 0.714 / 0.701
-(lane change 10 m/s), 8.01 / 8.12 (18 m/s), 10.11 / 10.51 (country road), but 290
-halvings and 31 steps not taken on the country road, where 0.2 needs none: with 0.2
-every step on the six shipped bags is taken (at most 3 halvings on a bag) and none needs
-the converged fallback (measured with ``run_receding`` on each bag, oracle, 1 s)."""
+missed by up to 0.12 T^2 on ``overtaking_10mps``. With ``mpc_oracle_1s`` (``mu`` 1e-7;
+0.2's costs are those of :data:`DEFAULT_MU` at 1e-7): on ``overtaking_10mps`` back-off
+0.05 / 0.1 / 0.2 halved steps 282 / 3 / 3 times and left 30 / 0 / 0 not taken, cost
+0.327 / 0.301 / 0.336. 0.1 costs less on 5 of the 6 shipped bags (0.555 on
+``overtaking_18mps``, 0.582 on the landing, 8.01 against 8.12 on the 18 m/s lane change,
+10.11 against 10.51 on the country road), more on the 10 m/s lane change (0.714 against
+0.701), and on the country road halves 290 steps and leaves 31 not taken, where 0.2
+takes every one: with 0.2 and 1 s oracle windows every step on the six bags is taken (at
+most 3 halvings on a bag), none needing the converged fallback (some are left out with
+the ``hold`` preview and with 3 s windows: the README's ``compare`` figures)."""
 
 
 @dataclass(frozen=True)
