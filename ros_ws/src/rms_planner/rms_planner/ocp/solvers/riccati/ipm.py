@@ -43,10 +43,11 @@ the watchdog; IPOPT's gradient-based NLP scaling, which acts only on gradients a
 One iteration of :func:`solve_ipm` is the sequence of IPOPT's ``IpoptAlgorithm``, one
 function per step, all on one :class:`_State`: the optimality error and the convergence
 test (:func:`_optimality`, :func:`_stop`), the barrier update (:func:`_update_barrier`),
-the search direction with the inertia correction (:func:`_search_direction`,
-:mod:`~rms_planner.ocp.solvers.riccati.inertia`), the step bounds and the filter line
-search (:func:`_step_bounds`, :func:`_line_search`) and the iterate update
-(:func:`_update_iterate`).
+the search direction with the inertia correction (:func:`_search_direction`), the step
+bounds, the filter line search (:func:`_line_search`) and the iterate update
+(:func:`_update_iterate`). The Newton step itself, its step bounds and the multipliers'
+safeguard are :mod:`~rms_planner.ocp.solvers.riccati.newton`'s, shared with the
+real-time iteration.
 """
 
 from __future__ import annotations
@@ -76,13 +77,17 @@ from rms_planner.ocp.solvers.riccati.barrier import (
     least_squares_multipliers,
     pushed,
 )
-from rms_planner.ocp.solvers.riccati.inertia import solve_step
 from rms_planner.ocp.solvers.riccati.line_search import (
     Filter,
     SearchStart,
     Trial,
     filter_line_search,
-    step_to_boundary,
+)
+from rms_planner.ocp.solvers.riccati.newton import (
+    Direction,
+    newton_direction,
+    safeguarded,
+    step_bounds,
 )
 from rms_planner.ocp.solvers.riccati.structure import Blocks, StageStructure
 
@@ -92,7 +97,6 @@ S_MAX = 100.0
 KAPPA_EPS = 10.0
 KAPPA_MU = 0.2
 THETA_MU = 1.5
-KAPPA_SIGMA = 1e10
 TAU_MIN = 0.99
 COMPL_INF_TOL = 1e-4
 DUAL_INF_TOL = 1.0
@@ -363,97 +367,29 @@ def _rescale(ev: _Evaluations, state: _State, factor: float) -> None:
     state.blocks = ev.blocks(state.w)
 
 
-@dataclass(frozen=True)
-class _Direction:
-    """The Newton step of the barrier problem.
-
-    Attributes:
-        dw: the variables' step.
-        ds: the slacks' step.
-        y: the new constraint multipliers (the step is ``y - state.y``).
-        dzl, dzu, dvl, dvu: the bound multipliers' steps.
-        gphi_w, gphi_s: the barrier function's gradient in w and s.
-    """
-
-    dw: NDArray[np.float64]
-    ds: NDArray[np.float64]
-    y: NDArray[np.float64]
-    dzl: NDArray[np.float64]
-    dzu: NDArray[np.float64]
-    dvl: NDArray[np.float64]
-    dvu: NDArray[np.float64]
-    gphi_w: NDArray[np.float64]
-    gphi_s: NDArray[np.float64]
-
-
 def _search_direction(
     prob: BarrierProblem, ev: _Evaluations, state: _State, opt: _Optimality
-) -> _Direction:
-    """The Newton step: the condensed stage QP solved with the inertia correction."""
-    st, blocks, mu = prob.st, state.blocks, state.mu
-    il, iu, isl, isu = prob.il, prob.iu, prob.isl, prob.isu
-    zl, zu, vl, vu = state.zl, state.zu, state.vl, state.vu
-    a_l, a_u, c_l, c_u = opt.slacks
-    g = blocks.g
-    nz = st.nz
-    sig_w = np.where(il, zl / a_l, 0.0) + np.where(iu, zu / a_u, 0.0)
-    sig_s = np.where(isl, vl / c_l, 0.0) + np.where(isu, vu / c_u, 0.0)
-    gphi_w = opt.grad_w - np.where(il, mu / a_l, 0.0) + np.where(iu, mu / a_u, 0.0)
-    gphi_s = -np.where(isl, mu / c_l, 0.0) + np.where(isu, mu / c_u, 0.0)
-    r_in = g[prob.in_rows] - state.s
-    H = ev.hessian(state.w, state.y)
-    diag = st.stage_view(sig_w)
-    H[:, np.arange(nz), np.arange(nz)] += diag
-    j_in = blocks.j_in[prob.ia]
-    prob.add_outer(H, j_in, sig_s)
-    h = st.stage_view(gphi_w)
-    prob.add_rows(h, j_in, sig_s * r_in + gphi_s)
-    sol, delta, _ = solve_step(
-        prob, blocks, H, h, delta_last=state.delta_last, regularised_last=state.regularised
+) -> Direction:
+    """The Newton step (:func:`~.newton.newton_direction`) at the iterate."""
+    d, delta, _ = newton_direction(
+        prob,
+        state.blocks,
+        ev.hessian(state.w, state.y),
+        point=(opt.grad_w, state.s),
+        slacks=opt.slacks,
+        duals=(state.zl, state.zu, state.vl, state.vu),
+        mu=state.mu,
+        delta_last=state.delta_last,
+        regularised_last=state.regularised,
     )
     state.regularised = delta > 0.0
     if state.regularised:
         state.delta_last = delta
-    dw = st.flat(sol.z)
-    y_new = prob.multipliers(sol)
-    ds = (np.einsum("ij,ij->i", j_in, sol.z[prob.in_stage]) if j_in.size else np.zeros(0)) + r_in
-    y_new[prob.in_rows] = sig_s * ds + gphi_s
-    return _Direction(
-        dw=dw,
-        ds=ds,
-        y=y_new,
-        dzl=np.where(il, mu / a_l - zl - zl / a_l * dw, 0.0),
-        dzu=np.where(iu, mu / a_u - zu + zu / a_u * dw, 0.0),
-        dvl=np.where(isl, mu / c_l - vl - vl / c_l * ds, 0.0),
-        dvu=np.where(isu, mu / c_u - vu + vu / c_u * ds, 0.0),
-        gphi_w=gphi_w,
-        gphi_s=gphi_s,
-    )
-
-
-def _step_bounds(
-    prob: BarrierProblem, state: _State, opt: _Optimality, d: _Direction, tau: float
-) -> tuple[float, float]:
-    """The fractions to the boundary: (alpha_max of w and s, alpha_z of the multipliers)."""
-    il, iu, isl, isu = prob.il, prob.iu, prob.isl, prob.isu
-    a_l, a_u, c_l, c_u = opt.slacks
-    alpha_max = min(
-        step_to_boundary(a_l[il], d.dw[il], tau),
-        step_to_boundary(a_u[iu], -d.dw[iu], tau),
-        step_to_boundary(c_l[isl], d.ds[isl], tau),
-        step_to_boundary(c_u[isu], -d.ds[isu], tau),
-    )
-    alpha_z = min(
-        step_to_boundary(state.zl[il], d.dzl[il], tau),
-        step_to_boundary(state.zu[iu], d.dzu[iu], tau),
-        step_to_boundary(state.vl[isl], d.dvl[isl], tau),
-        step_to_boundary(state.vu[isu], d.dvu[isu], tau),
-    )
-    return alpha_max, alpha_z
+    return d
 
 
 def _line_search(
-    prob: BarrierProblem, ev: _Evaluations, state: _State, d: _Direction, alpha_max: float
+    prob: BarrierProblem, ev: _Evaluations, state: _State, d: Direction, alpha_max: float
 ) -> Trial | None:
     """The filter line search along the step (:func:`.line_search.filter_line_search`)."""
     w, s, mu = state.w, state.s, state.mu
@@ -479,24 +415,19 @@ def _update_iterate(
     prob: BarrierProblem,
     ev: _Evaluations,
     state: _State,
-    d: _Direction,
+    d: Direction,
     *,
     accepted: Trial,
     alpha_z: float,
 ) -> None:
     """Take the step, safeguard the bound multipliers (kappa_sigma), evaluate the NLP."""
-    il, iu, isl, isu = prob.il, prob.iu, prob.isl, prob.isu
-    mu = state.mu
     state.w, state.s = accepted.w, accepted.s
     state.y = state.y + accepted.alpha * (d.y - state.y)
     zl, zu = state.zl + alpha_z * d.dzl, state.zu + alpha_z * d.dzu
     vl, vu = state.vl + alpha_z * d.dvl, state.vu + alpha_z * d.dvu
-    a_l, a_u, c_l, c_u = prob.slacks(state.w, state.s)
-    # kappa_sigma safeguard
-    state.zl = np.where(il, np.clip(zl, mu / (KAPPA_SIGMA * a_l), KAPPA_SIGMA * mu / a_l), 0.0)
-    state.zu = np.where(iu, np.clip(zu, mu / (KAPPA_SIGMA * a_u), KAPPA_SIGMA * mu / a_u), 0.0)
-    state.vl = np.where(isl, np.clip(vl, mu / (KAPPA_SIGMA * c_l), KAPPA_SIGMA * mu / c_l), 0.0)
-    state.vu = np.where(isu, np.clip(vu, mu / (KAPPA_SIGMA * c_u), KAPPA_SIGMA * mu / c_u), 0.0)
+    state.zl, state.zu, state.vl, state.vu = safeguarded(
+        prob, state.w, state.s, (zl, zu, vl, vu), state.mu
+    )
     state.iteration += 1
     state.blocks = ev.blocks(state.w)
 
@@ -555,15 +486,16 @@ def solve_ipm(
             break
         tau = _update_barrier(state, opt, mu_min)
         d = _search_direction(prob, ev, state, opt)
-        alpha_max, alpha_z = _step_bounds(prob, state, opt, d, tau)
+        duals = (state.zl, state.zu, state.vl, state.vu)
+        alpha_max, alpha_z = step_bounds(prob, opt.slacks, duals, d, tau)
         accepted = _line_search(prob, ev, state, d, alpha_max)
         if accepted is None:
             status, success = "Line_Search_Failed", False
             break
         _update_iterate(prob, ev, state, d, accepted=accepted, alpha_z=alpha_z)
+    share = _barrier_share(opt, state)  # at the last iterate (opt is of it)
     if not success:
         unmet = _unmet(opt, settings)
-        share = _barrier_share(opt, state)
         if not unmet and 0.0 < settings.optimality_gap < share:
             unmet.append(("barrier share of the objective", share, settings.optimality_gap))
         status = with_unmet(status, unmet)
@@ -579,7 +511,7 @@ def solve_ipm(
         history=history,
         evaluation_time_s=ev.time_s,
         objective_evaluations=ev.calls,
-        barrier_share=_barrier_share(opt, state),
+        barrier_share=share,
         objective_scale=ev.scale,
     )
 

@@ -6,11 +6,10 @@ end held at rest), is the start of exactly one Newton step of the barrier proble
 fixed barrier parameter ``mu``; the multipliers (of the constraint rows, the variable
 bounds and the slack bounds) are carried over between control steps with the primal
 point, not recomputed. The step is the one the interior point takes
-(:class:`~rms_planner.ocp.solvers.riccati.barrier.BarrierProblem`: the inequality rows
+(:func:`~rms_planner.ocp.solvers.riccati.newton.newton_direction`: the inequality rows
 with slacks condensed into the stage blocks, the stage QP of
-:mod:`~rms_planner.ocp.solvers.riccati.stage_qp` solved with IPOPT's inertia correction,
-:func:`~rms_planner.ocp.solvers.riccati.inertia.solve_step`), without the barrier update,
-the convergence test or the filter line search:
+:mod:`~rms_planner.ocp.solvers.riccati.stage_qp` solved with IPOPT's inertia correction),
+without the barrier update, the convergence test or the filter line search:
 
 * the primal step length is the fraction to the boundary (``tau`` = 0.995) of the
   variable and slack bounds, so every variable stays strictly inside its bounds: the
@@ -41,7 +40,12 @@ from numpy.typing import NDArray
 from rms_planner.ocp.outcome import infeasibility
 from rms_planner.ocp.problem import Nlp
 from rms_planner.ocp.solvers.riccati.barrier import BarrierProblem, pushed
-from rms_planner.ocp.solvers.riccati.inertia import solve_step
+from rms_planner.ocp.solvers.riccati.newton import (
+    Duals,
+    newton_direction,
+    safeguarded,
+    step_bounds,
+)
 from rms_planner.ocp.solvers.riccati.structure import Blocks, StageStructure
 
 TAU = 0.995
@@ -49,9 +53,6 @@ TAU = 0.995
 
 MAX_BACKTRACKS = 6
 """Halvings of an infeasible step before it is reported infeasible."""
-
-KAPPA_SIGMA = 1e10
-"""IPOPT's safeguard of the bound multipliers around ``mu / slack``."""
 
 PUSH = 1e-8
 """How far a carried point is pushed inside its (relaxed) bounds, relative."""
@@ -104,14 +105,6 @@ class RtiStep:
     alpha: float
     backtracks: int
     regularisation: float
-
-
-def _to_boundary(slack: NDArray[np.float64], step: NDArray[np.float64], tau: float) -> float:
-    """The largest ``alpha`` in (0, 1] with ``slack + alpha step >= (1 - tau) slack``."""
-    neg = step < 0.0
-    if not np.any(neg):
-        return 1.0
-    return float(min(1.0, np.min(-tau * slack[neg] / step[neg])))
 
 
 def _in_row_shift(st: StageStructure, m: int) -> NDArray[np.int64]:
@@ -277,60 +270,28 @@ class RealTimeIteration:
         p, w = prob.p, self.w
         blocks = st.evaluate(w, p, self.scale)
         s, vl, vu = self._slack_rows(prob, blocks)
-        il, iu, isl, isu = prob.il, prob.iu, prob.isl, prob.isu
-        zl, zu = self.zl, self.zu
-        a_l, a_u, c_l, c_u = prob.slacks(w, s)
-        g = blocks.g
-        sig_w = np.where(il, zl / a_l, 0.0) + np.where(iu, zu / a_u, 0.0)
-        sig_s = np.where(isl, vl / c_l, 0.0) + np.where(isu, vu / c_u, 0.0)
-        grad_w = st.flat(blocks.grad)
-        gphi_w = grad_w - np.where(il, mu / a_l, 0.0) + np.where(iu, mu / a_u, 0.0)
-        gphi_s = -np.where(isl, mu / c_l, 0.0) + np.where(isu, mu / c_u, 0.0)
-        r_in = g[prob.in_rows] - s
-        H = st.hessian(w, p, self.y, self.scale)
-        idx = np.arange(st.nz)
-        H[:, idx, idx] += st.stage_view(sig_w)
-        j_in = blocks.j_in[prob.ia]
-        prob.add_outer(H, j_in, sig_s)
-        h = st.stage_view(gphi_w)
-        prob.add_rows(h, j_in, sig_s * r_in + gphi_s)
+        slacks = prob.slacks(w, s)
+        duals = (self.zl, self.zu, vl, vu)
         # the first attempt is DELTA_DECAY times the last delta_w (solve_step tries a third
-        # of what it is given): the Hessian changes little from step to step. solve_step
-        # regularises until the QP is convex, or raises SolverError.
-        sol, delta, attempts = solve_step(
+        # of what it is given): the Hessian changes little from step to step
+        d, delta, attempts = newton_direction(
             prob,
             blocks,
-            H,
-            h,
+            st.hessian(w, p, self.y, self.scale),
+            point=(st.flat(blocks.grad), s),
+            slacks=slacks,
+            duals=duals,
+            mu=mu,
             delta_last=3.0 * DELTA_DECAY * self.delta_last,
             regularised_last=self.regularised,
         )
         self.regularised = delta > 0.0
         self.delta_last = delta
         self.qp_solves += attempts
-        dw = st.flat(sol.z)
-        y_new = prob.multipliers(sol)
-        ds = (np.einsum("ij,ij->i", j_in, sol.z[prob.in_stage]) if j_in.size else r_in * 0) + r_in
-        y_new[prob.in_rows] = sig_s * ds + gphi_s
-        dzl = np.where(il, mu / a_l - zl - zl / a_l * dw, 0.0)
-        dzu = np.where(iu, mu / a_u - zu + zu / a_u * dw, 0.0)
-        dvl = np.where(isl, mu / c_l - vl - vl / c_l * ds, 0.0)
-        dvu = np.where(isu, mu / c_u - vu + vu / c_u * ds, 0.0)
-        alpha = min(
-            _to_boundary(a_l[il], dw[il], TAU),
-            _to_boundary(a_u[iu], -dw[iu], TAU),
-            _to_boundary(c_l[isl], ds[isl], TAU),
-            _to_boundary(c_u[isu], -ds[isu], TAU),
-        )
-        alpha_z = min(
-            _to_boundary(zl[il], dzl[il], TAU),
-            _to_boundary(zu[iu], dzu[iu], TAU),
-            _to_boundary(vl[isl], dvl[isl], TAU),
-            _to_boundary(vu[isu], dvu[isu], TAU),
-        )
+        alpha, alpha_z = step_bounds(prob, slacks, duals, d, TAU)
         backtracks = 0
         while True:
-            w_t = w + alpha * dw
+            w_t = w + alpha * d.dw
             f_t, g_t = st.objective_constraints(w_t, p, 1.0)
             viol = infeasibility(nlp, w_t, g_t)
             if viol <= self.tolerance or backtracks > MAX_BACKTRACKS:
@@ -340,8 +301,9 @@ class RealTimeIteration:
             backtracks += 1
         feasible = viol <= self.tolerance
         if feasible and alpha > 0.0:
-            duals = (zl + alpha_z * dzl, zu + alpha_z * dzu, vl + alpha_z * dvl, vu + alpha_z * dvu)
-            self._take(prob, (w_t, s + alpha * ds, y_new, alpha), duals)
+            zl, zu = duals[0] + alpha_z * d.dzl, duals[1] + alpha_z * d.dzu
+            vl, vu = vl + alpha_z * d.dvl, vu + alpha_z * d.dvu
+            self._take(prob, (w_t, s + alpha * d.ds, d.y, alpha), (zl, zu, vl, vu))
         return RtiStep(
             x=w_t,
             objective=f_t,
@@ -356,22 +318,15 @@ class RealTimeIteration:
         self,
         prob: BarrierProblem,
         primal: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float],
-        duals: tuple[NDArray[np.float64], ...],
+        duals: Duals,
     ) -> None:
         """Move the carried point: the primal step, y towards the new multipliers, z safeguarded."""
         w, s, y_new, alpha = primal
-        zl, zu, vl, vu = duals
-        mu, ks = self.mu, KAPPA_SIGMA
         self.w = w
         self.y = self.y + alpha * (y_new - self.y)
-        a_l, a_u, c_l, c_u = prob.slacks(w, s)
-        il, iu, isl, isu = prob.il, prob.iu, prob.isl, prob.isu
-        self.zl = np.where(il, np.clip(zl, mu / (ks * a_l), ks * mu / a_l), 0.0)
-        self.zu = np.where(iu, np.clip(zu, mu / (ks * a_u), ks * mu / a_u), 0.0)
         ia = prob.ia
+        self.zl, self.zu, self.vl[ia], self.vu[ia] = safeguarded(prob, w, s, duals, self.mu)
         self.s[ia] = s
-        self.vl[ia] = np.where(isl, np.clip(vl, mu / (ks * c_l), ks * mu / c_l), 0.0)
-        self.vu[ia] = np.where(isu, np.clip(vu, mu / (ks * c_u), ks * mu / c_u), 0.0)
         self.carried[:] = False
         self.carried[ia] = True
 
