@@ -41,6 +41,15 @@ BAD_OPTIONS = [
     ("objective_scale", {"objective_scale": 0.0}),
     ("objective_scale", {"objective_scale": float("inf")}),
     ("objective_scale: FATROP", {"objective_scale": 1e3, "solver": "fatrop"}),
+    ("inertia_scaling: unknown scaling 'diagonal'", {"inertia_scaling": "diagonal"}),
+    (
+        "inertia_scaling: 'curvature' is riccati's.*ipopt",
+        {"inertia_scaling": "curvature", "solver": "ipopt"},
+    ),
+    (
+        "inertia_scaling: 'curvature' is riccati's.*ipopt",
+        {"inertia_scaling": "curvature", "discretisation": "bspline"},
+    ),
     ("start_configuration", {"start_configuration": (0.0, -1.0, 0.5)}),
     ("start_configuration", {"start_configuration": (0.0, -1.2, 0.7, 0.0, 0.5, 0.0, -1.0)}),
     ("start_configuration", {"start_configuration": (0.0, -1.2, 0.7, 0.0, float("inf"), 0.0, -5)}),

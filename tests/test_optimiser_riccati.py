@@ -4,6 +4,9 @@ derivatives, and its optimum against IPOPT's on the same NLP."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -13,7 +16,7 @@ from _optimiser_helpers import lateral_pulse_reference, real_robot
 from rms_planner.errors import SolverError
 from rms_planner.ocp.solve import solve_nlp
 from rms_planner.ocp.solvers.riccati import clib as riccati_c
-from rms_planner.ocp.solvers.riccati import stage_qp
+from rms_planner.ocp.solvers.riccati import inertia, stage_qp
 from rms_planner.ocp.solvers.riccati.structure import StageStructure
 from rms_planner.offline.options import PlannerOptions, resolved_solver
 from rms_planner.offline.planner import build_problem, plan
@@ -107,6 +110,52 @@ def test_stage_qp_refuses_a_hessian_that_needs_regularising() -> None:
         stage_qp.solve(qp)
     qp.H[30] += 40.0 * np.eye(NZ)  # convex again: solved
     assert stage_qp.residual(qp, stage_qp.solve(qp)) < 1e-8
+
+
+def test_regularisation_scaling_is_each_components_median_curvature_with_a_floor() -> None:
+    diag = np.array([4.0, 1.0, 1e-6, 0.0])
+    H = np.zeros((6, 4, 4))
+    H[:, np.arange(4), np.arange(4)] = diag
+    H[2, 0, 0] = -400.0  # one stage far off: the median ignores it, |.| reads its size
+    H[5] = 0.0  # the last stage (no control) does not count
+    d = inertia.regularisation_scaling(H)
+    floor = inertia.SCALING_FLOOR * 4.0
+    expected = np.array([4.0, 1.0, floor, floor])
+    assert d == pytest.approx(expected / expected.mean(), rel=1e-12)
+    assert d.mean() == pytest.approx(1.0)
+    assert np.all(inertia.regularisation_scaling(np.zeros((3, 4, 4))) == 1.0)
+
+
+def test_the_inertia_correction_adds_delta_times_the_scaling() -> None:
+    qp = _random_qp(30, free_start=False)
+    qp.H[12] -= 20.0 * np.eye(NZ)  # not convex: regularised
+    scaling = np.r_[np.full(NX, 1.5), np.full(NU, 0.25)]
+    prob = SimpleNamespace(st=SimpleNamespace(nz=NZ), qp=lambda _blocks, H, h: qp)
+    H0 = qp.H.copy()
+    sol, delta, attempts = inertia.solve_step(
+        prob,  # type: ignore[arg-type]  # solve_step reads only st.nz and qp()
+        None,  # type: ignore[arg-type]
+        qp.H,
+        qp.h,
+        delta_last=0.0,
+        regularised_last=False,
+        scaling=scaling,
+    )
+    assert attempts > 1 and delta > 0.0
+    added = qp.H - H0
+    assert np.allclose(added, np.einsum("k,ij->kij", np.ones(30), np.diag(delta * scaling)))
+    z, _ = _dense(qp)  # the regularised QP's own solution
+    assert np.allclose(sol.z, z, rtol=1e-7, atol=1e-9)
+    qp.H[:] = H0  # the same with delta_w I: the controls get as much as the states
+    _, delta_i, _ = inertia.solve_step(
+        prob,  # type: ignore[arg-type]
+        None,  # type: ignore[arg-type]
+        qp.H,
+        qp.h,
+        delta_last=0.0,
+        regularised_last=False,
+    )
+    assert np.allclose(qp.H - H0, delta_i * np.eye(NZ)[None])
 
 
 def test_inertia_of_dense_blocks() -> None:
@@ -225,3 +274,34 @@ def test_riccati_refuses_a_problem_without_the_stage_structure(robot, pulse) -> 
     x0 = nlp.pack(problem.initial_guess, 0.3, 0.3)
     with pytest.raises(SolverError, match="'riccati' needs the stage structure"):
         solve_nlp(nlp, "riccati", x0, max_iterations=10, tolerance=1e-6)
+
+
+def test_the_interior_point_scales_its_inertia_correction_by_the_objectives_curvature(
+    robot, pulse, monkeypatch
+) -> None:
+    """The thesis cost has no jerk term: the controls' scaling is the floor, the states'
+    follows their curvature; the same scaling for every Newton step of the solve."""
+    from rms_planner.ocp.solvers.riccati import ipm
+
+    seen: list[np.ndarray] = []  # None as a 0-d object array
+    direction = ipm.newton_direction
+
+    def spy(*args, **kwargs):
+        seen.append(np.array(kwargs["scaling"]))
+        return direction(*args, **kwargs)
+
+    monkeypatch.setattr(ipm, "newton_direction", spy)
+    options = PlannerOptions(solver="riccati", alpha=0.3, beta=0.3, gamma=0.8)
+    result = plan(pulse, options, robot=robot)  # the default: IPOPT's delta_w I
+    assert result.success and len(seen) == result.iterations
+    assert all(s.ndim == 0 and s.item() is None for s in seen)
+    seen.clear()
+    curvature = replace(options, inertia_scaling="curvature")
+    result = plan(pulse, curvature, robot=robot)
+    assert result.success and len(seen) == result.iterations
+    first = seen[0]
+    assert all(np.array_equal(s, first) for s in seen)
+    assert first.mean() == pytest.approx(1.0)
+    controls, states = first[NX:], first[:NX]
+    assert np.allclose(controls, first.max() * inertia.SCALING_FLOOR)
+    assert states.max() / states.min() > 10.0

@@ -52,7 +52,9 @@ Run only with ``--case`` (minutes each):
 After the runs, one ``agreement`` line per case that riccati and IPOPT both planned:
 ``cost_riccati``, ``cost_ipopt``, ``relative_difference``. ``--objective-scale 1000``
 plans every case starting with that objective scale (the certificate of
-``optimality_gap`` rescales further where it must).
+``optimality_gap`` rescales further where it must); ``--inertia-scaling curvature``
+gives every riccati plan that inertia correction (each line records its
+``inertia_scaling``).
 
 Each line holds at least: case, solver, discretisation, n_variables, iterations, status,
 solve_time_s, setup_time_s, peak_rss_mb (the largest resident memory of the process
@@ -89,7 +91,13 @@ from rms_planner.apps.bench_optimum import (
 )
 from rms_planner.config.paths import bags_dir
 from rms_planner.judge.verify import perceived_motion
-from rms_planner.offline.options import STAGE_SOLVERS, Discretisation, PlannerOptions
+from rms_planner.offline.options import (
+    INERTIA_SCALINGS,
+    STAGE_SOLVERS,
+    Discretisation,
+    PlannerOptions,
+    resolved_solver,
+)
 from rms_planner.reference.model import MotionReference
 from rms_planner.robot.model import RobotModel, load_robot
 
@@ -388,6 +396,13 @@ def _runs(args: argparse.Namespace, base: MotionReference) -> list[Run]:
                 opts = replace(fixed, jerk_limit=scale is not None, solver=sweep_solver)
                 name = f"jerk_sweep_{ref.name}_{'none' if scale is None else scale}"
                 runs.append(Run(name, ref, opts, jerk_sweep=True, jerk_scale=scale))
+    if args.inertia_scaling != "identity":
+        runs = [
+            replace(r, options=replace(r.options, inertia_scaling=args.inertia_scaling))
+            if resolved_solver(r.options) == "riccati"
+            else r
+            for r in runs
+        ]
     for case, solver, label in unsupported:
         why = (
             f"unsupported: {solver} needs the stage structure of 'full'"
@@ -429,6 +444,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "where it must)",
     )
     parser.add_argument(
+        "--inertia-scaling",
+        choices=INERTIA_SCALINGS,
+        default="identity",
+        help="inertia_scaling of every riccati plan (IPOPT and FATROP keep their own)",
+    )
+    parser.add_argument(
         "--of",
         choices=[c for c in CASES if c != "optimum"],
         help="with --case optimum: the case whose optimum to compute (default: the default cases)",
@@ -463,6 +484,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             line["gap_to_optimum"] = gap_to_optimum(float(result.cost), best.get(key))
         line["peak_rss_mb"] = round(rss.peak_bytes / 2**20, 1)
         line["horizon_s"] = round(run.reference.duration_s, 3)
+        line["inertia_scaling"] = run.options.inertia_scaling
         if run.jerk_sweep:
             line["jerk_scale"] = run.jerk_scale
             peak = np.abs(result.jerk).max(axis=0)

@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from rms_planner.errors import SolverError
 from rms_planner.ocp.outcome import (
     DEFAULT_OPTIMALITY_GAP,
     ProgressInfo,
@@ -90,6 +91,7 @@ def solve_nlp(
     warm: bool = False,
     objective_scale: float = 1.0,
     optimality_gap: float | None = None,
+    inertia_scaling: str = "identity",
 ) -> SolveOutcome:
     """Solve the NLP from ``x0`` with the stage-structured interior point, IPOPT or FATROP.
 
@@ -109,14 +111,20 @@ def solve_nlp(
         optimality_gap: the certificate's bound on the barrier's share of the objective
             (:data:`~rms_planner.ocp.outcome.DEFAULT_OPTIMALITY_GAP` if None; FATROP
             none): riccati rescales during the solve, IPOPT restarts warm (:func:`_ipopt`).
+        inertia_scaling: riccati's inertia correction, ``"identity"`` (IPOPT's) or
+            ``"curvature"`` (:class:`~rms_planner.ocp.solvers.riccati.ipm.IpmSettings`).
 
     Returns:
         The outcome with the last iterate.
 
     Raises:
-        SolverError: unknown solver, or the solver could not be created or run.
+        SolverError: unknown solver, an inertia scaling other than riccati's
+            ``"identity"`` for another solver, or the solver could not be created or run.
     """
     t0 = time.perf_counter()
+    if inertia_scaling != "identity" and solver != "riccati":
+        msg = f"solver: inertia_scaling {inertia_scaling!r} is riccati's, not {solver}'s"
+        raise SolverError(msg)
     gap = (
         (0.0 if solver == "fatrop" else DEFAULT_OPTIMALITY_GAP)
         if optimality_gap is None
@@ -141,6 +149,7 @@ def solve_nlp(
             warm=warm,
             objective_scale=objective_scale,
             optimality_gap=gap,
+            inertia_scaling=inertia_scaling,
             setup_started=t0,
         )
     casadi_solvers.single_threaded_blas()

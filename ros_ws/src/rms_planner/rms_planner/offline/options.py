@@ -36,6 +36,7 @@ Discretisation = Literal["full", "bspline"]
 WarmStart = Literal["zero", "online", "supplied"]
 CostFunction = Literal["thesis", "vestibular"]
 RateBound = Literal["thesis", "perception"]
+InertiaScaling = Literal["identity", "curvature"]
 
 SOLVERS: tuple[str, ...] = ("auto", "riccati", "ipopt", "fatrop")
 """NLP solvers the planner can use: ``riccati`` (:mod:`rms_planner.ocp.solvers.riccati.ipm`, this
@@ -57,6 +58,10 @@ COST_FUNCTIONS: tuple[str, ...] = get_args(CostFunction)
 
 RATE_BOUNDS: tuple[str, ...] = get_args(RateBound)
 """The T_lower rate bound: the thesis's 3 deg/s on the norm, or per head axis."""
+
+INERTIA_SCALINGS: tuple[str, ...] = get_args(InertiaScaling)
+"""How ``riccati``'s inertia correction regularises the stage variables
+(:func:`rms_planner.ocp.solvers.riccati.inertia.regularisation_scaling`)."""
 
 Planning = Literal["full", "receding"]
 PLANNINGS: tuple[str, ...] = get_args(Planning)
@@ -333,6 +338,19 @@ class PlannerOptions:
             "with FATROP (no objective scaling)",
         ),
     )
+    inertia_scaling: InertiaScaling = field(
+        default="identity",
+        metadata=_spec(
+            'riccati\'s inertia correction: "identity" (IPOPT\'s delta_w I) or "curvature" '
+            "(delta_w diag(d): d the median curvature of each stage variable in the "
+            "objective at the start, at least 1e-3 of the largest, mean 1; so the jerks, "
+            "which the thesis cost does not see, are hardly regularised: the braking of "
+            "bench --case hard in 244 iterations instead of 615, the country road in 309 "
+            "instead of 400 at a 10 % lower cost; clean references take up to 21 more); refused "
+            "with IPOPT and FATROP",
+            choices=INERTIA_SCALINGS,
+        ),
+    )
     warm_start: WarmStart = field(
         default="zero",
         metadata=_spec(
@@ -537,6 +555,7 @@ def resolved_solver(options: PlannerOptions) -> str:
 __all__ = [
     "COST_FUNCTIONS",
     "DISCRETISATIONS",
+    "INERTIA_SCALINGS",
     "OPTION_PREFIX",
     "OPTION_SPECS",
     "PARAMETER_SPECS",

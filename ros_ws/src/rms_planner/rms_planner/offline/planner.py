@@ -349,6 +349,30 @@ def build_problem(
     )
 
 
+def _solve(
+    nlp: Nlp,
+    x0: NDArray[np.float64],
+    options: PlannerOptions,
+    *,
+    progress: Callable[[ProgressInfo], None] | None,
+    warm: bool,
+) -> SolveOutcome:
+    """``nlp`` solved from ``x0`` with the options' solver, limits and settings."""
+    return solve_nlp(
+        nlp,
+        resolved_solver(options),
+        x0,
+        max_iterations=options.max_iterations,
+        tolerance=options.tolerance,
+        max_time_s=options.max_time_s,
+        progress=progress,
+        warm=warm,
+        objective_scale=options.objective_scale,
+        optimality_gap=options.optimality_gap,
+        inertia_scaling=options.inertia_scaling,
+    )
+
+
 def plan(
     reference: MotionReference,
     options: PlannerOptions = PlannerOptions(),  # noqa: B008
@@ -382,23 +406,9 @@ def plan(
     robot, prep, perception, nlp = problem.robot, problem.prep, problem.perception, problem.nlp
     knots, warm, library = problem.knots, problem.initial_guess, problem.library
     setup_time = problem.setup_time_s
-    outcome = solve_nlp(
-        nlp,
-        resolved_solver(options),
-        nlp.pack(warm, options.alpha, options.beta),
-        max_iterations=options.max_iterations,
-        tolerance=options.tolerance,
-        max_time_s=options.max_time_s,
-        progress=progress,
-        warm=options.warm_start != "zero",
-        objective_scale=options.objective_scale,
-        optimality_gap=options.optimality_gap,
-    )
-    setup_time += outcome.setup_time_s
-    solve_time = outcome.solve_time_s
-    evaluation_time = outcome.evaluation_time_s
-    iterations = outcome.iterations
-    history = list(outcome.history)
+    x0 = nlp.pack(warm, options.alpha, options.beta)
+    outcome = _solve(nlp, x0, options, progress=progress, warm=options.warm_start != "zero")
+    solves = [outcome]
     if knots is not None and options.bspline_refine:
         (q_c, qd_c, qdd_c), a_c, b_c = nlp.unpack(outcome.x)
         if not options.tune_alpha_beta:
@@ -415,36 +425,18 @@ def plan(
             knots=2 * knots + 1,
         )
         setup_time += time.perf_counter() - t_setup
-        outcome = solve_nlp(
-            nlp,
-            resolved_solver(options),
-            nlp.pack((q_c, qd_c, qdd_c), a_c, b_c),
-            max_iterations=options.max_iterations,
-            tolerance=options.tolerance,
-            max_time_s=options.max_time_s,
-            progress=progress,
-            warm=True,
-            objective_scale=options.objective_scale,
-            optimality_gap=options.optimality_gap,
-        )
-        setup_time += outcome.setup_time_s
-        solve_time += outcome.solve_time_s
-        evaluation_time += outcome.evaluation_time_s
-        iterations += outcome.iterations
-        history += outcome.history
-    return evaluate_plan(
-        reference,
-        prep,
-        robot,
-        nlp,
-        outcome,
+        x0 = nlp.pack((q_c, qd_c, qdd_c), a_c, b_c)
+        outcome = _solve(nlp, x0, options, progress=progress, warm=True)
+        solves.append(outcome)
+    return evaluate_plan(  # the solves' times, iterations and progress summed
+        *(reference, prep, robot, nlp, outcome),
         options=options,
         perception=perception,
-        solve_time_s=solve_time,
-        setup_time_s=setup_time,
-        evaluation_time_s=evaluation_time,
-        iterations=iterations,
-        history=history,
+        solve_time_s=sum(o.solve_time_s for o in solves),
+        setup_time_s=setup_time + sum(o.setup_time_s for o in solves),
+        evaluation_time_s=sum(o.evaluation_time_s for o in solves),
+        iterations=sum(o.iterations for o in solves),
+        history=[info for o in solves for info in o.history],
     )
 
 

@@ -245,6 +245,7 @@ def _solve(nlp: Nlp, x0: NDArray[np.float64], model: WindowModel, *, warm: bool)
         warm=warm,
         objective_scale=model.objective_scale,
         optimality_gap=model.optimality_gap,
+        inertia_scaling=model.inertia_scaling,
     )
 
 
@@ -487,6 +488,7 @@ def window_model(
         max_iterations=options.max_iterations,
         objective_scale=options.objective_scale,
         optimality_gap=options.optimality_gap,
+        inertia_scaling=options.inertia_scaling,
     )
 
 

@@ -44,6 +44,8 @@ class WindowModel:
         objective_scale: the objective's factor inside the solver.
         optimality_gap: the converged solve's certificate (``optimality_gap``; None: the
             solver's default, :data:`~rms_planner.ocp.outcome.DEFAULT_OPTIMALITY_GAP`).
+        inertia_scaling: the converged solve's inertia correction (``inertia_scaling``; the
+            real-time iteration's step keeps ``delta_w I``).
         rti_mu: the real-time iteration's fixed barrier parameter (its scaled units).
         rti_objective_scale: the objective's factor inside the real-time iteration.
         rti_backoff: the real-time iteration's back-off of the rate bound (relative).
@@ -60,6 +62,7 @@ class WindowModel:
     max_iterations: int = 500
     objective_scale: float = 1.0
     optimality_gap: float | None = None
+    inertia_scaling: str = "identity"
     rti_mu: float = DEFAULT_MU
     rti_objective_scale: float = 1.0
     rti_backoff: float = DEFAULT_BACKOFF

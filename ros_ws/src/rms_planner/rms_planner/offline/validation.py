@@ -30,11 +30,13 @@ from rms_planner.offline.horizon import (
 from rms_planner.offline.options import (
     COST_FUNCTIONS,
     DISCRETISATIONS,
+    INERTIA_SCALINGS,
     RATE_BOUNDS,
     SOLVERS,
     STAGE_SOLVERS,
     WARM_STARTS,
     PlannerOptions,
+    resolved_solver,
 )
 
 if TYPE_CHECKING:
@@ -144,6 +146,23 @@ def _check_objective_scale(options: PlannerOptions, _robot: RobotModel, _n: int 
         raise OptionsError(msg)
 
 
+def _check_inertia_scaling(options: PlannerOptions, _robot: RobotModel, _n: int | None) -> None:
+    if options.inertia_scaling not in INERTIA_SCALINGS:
+        msg = (
+            f"inertia_scaling: unknown scaling {options.inertia_scaling!r}; expected "
+            f"{INERTIA_SCALINGS}"
+        )
+        raise OptionsError(msg)
+    solver = resolved_solver(options)
+    if options.inertia_scaling != "identity" and solver != "riccati":
+        msg = (
+            f"inertia_scaling: {options.inertia_scaling!r} is riccati's inertia correction; "
+            f"{solver} has its own (delta_w I); use solver='riccati' or "
+            "inertia_scaling='identity'"
+        )
+        raise OptionsError(msg)
+
+
 def _check_start(options: PlannerOptions, robot: RobotModel, _n: int | None) -> None:
     start_configuration(options, robot)
 
@@ -222,6 +241,7 @@ VALIDATORS: Mapping[str, Check] = MappingProxyType(
         "tolerance": _check_tolerance,
         "objective_scale": _check_objective_scale,
         "optimality_gap": _check_optimality_gap,
+        "inertia_scaling": _check_inertia_scaling,
         "start_configuration": _check_start,
         "warm_start": _check_warm_start,
         "warm_start_trajectory": _check_warm_trajectory,
@@ -237,7 +257,8 @@ VALIDATORS: Mapping[str, Check] = MappingProxyType(
 )
 """The check of each option, in the order :func:`validate_options` runs them; a check
 also tests the option's fit with others (solver with discretisation, max_time_s and
-objective_scale and optimality_gap with solver, cost with tune_alpha_beta). tune_alpha_beta,
+objective_scale, optimality_gap and inertia_scaling with solver, cost with tune_alpha_beta).
+tune_alpha_beta,
 optimise_start, bspline_refine and warm_start_provider need none."""
 
 
@@ -248,8 +269,8 @@ def validate_options(
 
     The order is that of :data:`VALIDATORS`: alpha, beta, gamma, discretisation,
     bspline_knots, solver (and its fit with the discretisation), max_iterations,
-    max_time_s, tolerance, objective_scale, optimality_gap (each and its fit with the
-    solver),
+    max_time_s, tolerance, objective_scale, optimality_gap, inertia_scaling (each and its
+    fit with the solver),
     start_configuration (length, finite, within limits), warm_start,
     warm_start_trajectory, cost (and its fit with tune_alpha_beta), jerk_limit,
     rate_bound, perception_set (a known set), delay_window_s (positive, shorter than the

@@ -19,7 +19,10 @@ factorisation (MUMPS) of the whole KKT matrix:
   ``bound_frac`` 1e-2, 1e-6 from a warm start);
 * inertia correction: the step's QP must be convex on the constraints' null space
   (Riccati ``Q_uu`` positive definite, dense blocks of the right inertia), else
-  ``delta_w I`` is added (1e-4 first, x100 / x8 up, /3 next time);
+  ``delta_w I`` is added (1e-4 first, x100 / x8 up, /3 next time); with
+  ``inertia_scaling: "curvature"`` (not IPOPT's, off by default) ``delta_w diag(d)``
+  instead, ``d`` the objective's curvature per stage variable at the start
+  (:func:`~rms_planner.ocp.solvers.riccati.inertia.regularisation_scaling`);
 * filter line search (switching condition, Armijo on the barrier function,
   sufficient decrease of the constraint violation otherwise), backtracking by halves
   (:mod:`~rms_planner.ocp.solvers.riccati.line_search`);
@@ -61,6 +64,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from rms_planner.errors import SolverError
 from rms_planner.ocp.outcome import (
     DEFAULT_OPTIMALITY_GAP,
     ProgressInfo,
@@ -77,6 +81,7 @@ from rms_planner.ocp.solvers.riccati.barrier import (
     least_squares_multipliers,
     pushed,
 )
+from rms_planner.ocp.solvers.riccati.inertia import regularisation_scaling
 from rms_planner.ocp.solvers.riccati.line_search import (
     Filter,
     SearchStart,
@@ -118,6 +123,10 @@ class IpmSettings:
             ``sum z_i s_i`` must be below this times ``|f|`` (both scaled), else the
             objective is rescaled (:func:`_rescale`, by
             :func:`~rms_planner.ocp.outcome.rescale_factor`) and the solve goes on; 0: none.
+        inertia_scaling: ``"identity"``: IPOPT's inertia correction, ``delta_w I``;
+            ``"curvature"``: ``delta_w diag(d)``, ``d`` the objective's curvature per stage
+            variable at the start
+            (:func:`~rms_planner.ocp.solvers.riccati.inertia.regularisation_scaling`).
     """
 
     tol: float = 1e-6
@@ -127,6 +136,7 @@ class IpmSettings:
     bound_push: float = 1e-2
     objective_scale: float = 1.0
     optimality_gap: float = DEFAULT_OPTIMALITY_GAP
+    inertia_scaling: str = "identity"
 
 
 class _Evaluations:
@@ -368,7 +378,11 @@ def _rescale(ev: _Evaluations, state: _State, factor: float) -> None:
 
 
 def _search_direction(
-    prob: BarrierProblem, ev: _Evaluations, state: _State, opt: _Optimality
+    prob: BarrierProblem,
+    ev: _Evaluations,
+    state: _State,
+    opt: _Optimality,
+    scaling: NDArray[np.float64] | None,
 ) -> Direction:
     """The Newton step (:func:`~.newton.newton_direction`) at the iterate."""
     d, delta, _ = newton_direction(
@@ -381,6 +395,7 @@ def _search_direction(
         mu=state.mu,
         delta_last=state.delta_last,
         regularised_last=state.regularised,
+        scaling=scaling,
     )
     state.regularised = delta > 0.0
     if state.regularised:
@@ -432,6 +447,20 @@ def _update_iterate(
     state.blocks = ev.blocks(state.w)
 
 
+def _inertia_scaling(ev: _Evaluations, state: _State, kind: str) -> NDArray[np.float64] | None:
+    """``delta_w``'s scaling of the stage variables (None: ``delta_w I``).
+
+    Raises:
+        SolverError: an unknown kind.
+    """
+    if kind == "identity":
+        return None
+    if kind == "curvature":  # the objective's curvature at the start
+        return regularisation_scaling(ev.hessian(state.w, np.zeros_like(state.y)))
+    msg = f"solver: 'riccati' has no inertia scaling {kind!r} ('identity' or 'curvature')"
+    raise SolverError(msg)
+
+
 def solve_ipm(
     nlp: Nlp,
     structure: StageStructure,
@@ -463,6 +492,7 @@ def solve_ipm(
     tol = settings.tol
     mu_min = max(1e-11, min(tol, COMPL_INF_TOL) / (KAPPA_EPS + 1.0))
     state = _initial_state(prob, ev, x0, settings)
+    scaling = _inertia_scaling(ev, state, settings.inertia_scaling)
     history: list[ProgressInfo] = []
     while True:
         opt = _optimality(prob, state)
@@ -485,7 +515,7 @@ def solve_ipm(
             status, success = stop
             break
         tau = _update_barrier(state, opt, mu_min)
-        d = _search_direction(prob, ev, state, opt)
+        d = _search_direction(prob, ev, state, opt, scaling)
         duals = (state.zl, state.zu, state.vl, state.vu)
         alpha_max, alpha_z = step_bounds(prob, opt.slacks, duals, d, tau)
         accepted = _line_search(prob, ev, state, d, alpha_max)

@@ -68,6 +68,7 @@ def newton_direction(
     mu: float,
     delta_last: float,
     regularised_last: bool,
+    scaling: NDArray[np.float64] | None = None,
 ) -> tuple[Direction, float, int]:
     """The Newton step at a point: (direction, ``delta_w`` used, QP solves).
 
@@ -84,6 +85,8 @@ def newton_direction(
         delta_last: the last ``delta_w``, where the inertia correction starts
             (:func:`~rms_planner.ocp.solvers.riccati.inertia.solve_step`).
         regularised_last: the last step needed ``delta_w``.
+        scaling: ``delta_w`` per stage component (``delta_w diag(scaling)``), or None
+            (``delta_w I``).
 
     Raises:
         SolverError: the step's QP could not be regularised.
@@ -105,7 +108,13 @@ def newton_direction(
     h = st.stage_view(gphi_w)
     prob.add_rows(h, j_in, sig_s * r_in + gphi_s)
     sol, delta, attempts = solve_step(
-        prob, blocks, H, h, delta_last=delta_last, regularised_last=regularised_last
+        prob,
+        blocks,
+        H,
+        h,
+        delta_last=delta_last,
+        regularised_last=regularised_last,
+        scaling=scaling,
     )
     dw = st.flat(sol.z)
     y_new = prob.multipliers(sol)

@@ -65,6 +65,7 @@ def solve_riccati(
     objective_scale: float,
     optimality_gap: float,
     setup_started: float,
+    inertia_scaling: str = "identity",
 ) -> SolveOutcome:
     """Solve ``nlp`` with ``riccati``; the arguments are those of ``solve_nlp``.
 
@@ -81,6 +82,7 @@ def solve_riccati(
         optimality_gap: the certificate's bound on the barrier's share of the objective
             (0: none; :class:`~rms_planner.ocp.solvers.riccati.ipm.IpmSettings`).
         setup_started: ``time.perf_counter()`` when the setup began.
+        inertia_scaling: ``"identity"`` or ``"curvature"`` (:class:`IpmSettings`).
 
     Returns:
         The outcome with the last iterate.
@@ -96,6 +98,7 @@ def solve_riccati(
         bound_push=float(WARM_START_IPOPT["bound_push"]) if warm else 1e-2,
         objective_scale=float(objective_scale),
         optimality_gap=float(optimality_gap),
+        inertia_scaling=inertia_scaling,
     )
     setup = time.perf_counter() - setup_started
     with threadpool_limits(limits=1, user_api="blas"):
