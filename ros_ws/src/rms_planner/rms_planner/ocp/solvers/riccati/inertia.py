@@ -13,10 +13,11 @@ each stage variable's typical curvature in the objective (:func:`regularisation_
 the correction acts in the variables scaled to unit curvature, as ``delta_w I`` would
 after such a change of variables. The thesis cost does not see the jerks (the controls),
 so they get the floor, 1e-3 of the largest, instead of as much as the states: on the
-braking of ``bench --case hard`` (jerks at their bounds on long arcs) 244 iterations
-instead of 615, on the noisy country road 309 instead of 400 at a 10 % lower cost (another
-local optimum); clean references take up to 21 more (the landing 55 -> 72, with held
-accelerations 58 -> 79), which is why it is not the default.
+braking of ``bench --case hard`` 244 iterations instead of 615 (the gain is the interior
+jerks', the singular arcs: 296 with the floor on those alone), on the noisy country road
+309 instead of 400 at a 10 % lower cost (another local optimum); clean references take
+up to 21 more (the landing 55 -> 72, with held accelerations 58 -> 79), which is why it is
+not the default.
 """
 
 from __future__ import annotations
